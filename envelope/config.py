@@ -1,0 +1,418 @@
+"""TOML configs -> validated, frozen parameter sets.
+
+A config describes one jaw (mandible, joints, teeth, muscles, ligaments) and how it is driven
+(controller, simulation). Keys carry their units (``pcsa_cm2``, ``origin_mm``); positions are in
+the skull frame (x anterior, y left, z superior) at the closed position. Everything is checked
+here, once: unknown keys (with the nearest valid ones), missing keys, wrong types and shapes,
+out-of-range values and degenerate muscles fail with :class:`ConfigError`, which names the file,
+the key and what was expected. Nothing deeper re-checks.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+class ConfigError(ValueError):
+    """A config that cannot be used; the message names file, key and expectation."""
+
+
+class HyoidMode(str, Enum):
+    FIXED = "fixed"
+
+
+class Objective(str, Enum):
+    """What the controller maximises (docs/controller.md)."""
+
+    PAPER = "paper"  # Koolstra & van Eijden 2001: weighted resultant force and moments
+    INCISOR_ACCELERATION = "incisor_acceleration"  # unit-free: incisor acceleration to goal
+
+
+class LPForm(str, Enum):
+    """Constraints of the control LP beyond the activation bounds."""
+
+    BOUNDS_ONLY = "bounds_only"  # separable, bang-bang, closed-form optimum
+    ROLL_LIMITED = "roll_limited"  # |roll moment| and |lateral force| bounded (HiGHS)
+
+
+# ------------------------------------------------------------------------------------------
+# Schema: key -> kind. Kinds: "pos" (> 0), "nonneg", "float", "fraction" ([0, 1]), "vec3",
+# "mat3", "floats" (list), "str", "strs", or an Enum class.
+# ------------------------------------------------------------------------------------------
+
+SCHEMA: dict[str, dict[str, Any]] = {
+    "meta": {"name": "str", "description": "str", "frame": "str", "length_unit": "str",
+             "source": "str"},
+    "model": {"hyoid": HyoidMode, "source": "str"},
+    "mandible": {"mass_kg": "pos", "centre_of_mass_mm": "vec3", "inertia_kg_mm2": "mat3",
+                 "source": "str"},
+    "joint": {"condyle_left_mm": "vec3", "condyle_right_mm": "vec3",
+              "profile_anterior_mm": "floats", "profile_height_mm": "floats",
+              "profile_slope": "floats", "contact_stiffness_n_per_m": "pos",
+              "contact_damping_n_s_per_m": "nonneg", "medial_clearance_mm": "nonneg",
+              "lateral_clearance_mm": "nonneg", "source": "str"},
+    "teeth": {"contact_stiffness_n_per_m": "pos", "contact_damping_n_s_per_m": "nonneg",
+              "incisor_mm": "vec3", "incisor_profile_anterior_mm": "floats",
+              "incisor_profile_height_mm": "floats", "incisor_profile_slope": "floats",
+              "molar_left_mm": "vec3", "molar_right_mm": "vec3",
+              "molar_profile_anterior_mm": "floats", "molar_profile_height_mm": "floats",
+              "molar_profile_slope": "floats", "source": "str"},
+    "muscle_model": {"specific_tension_n_per_cm2": "pos", "active_force_length_half_width": "pos",
+                     "max_shortening_velocity_fibre_lengths_per_s": "pos",
+                     "force_velocity_curvature": "pos", "eccentric_force_ratio": "pos",
+                     "activation_time_constant_s": "pos", "deactivation_time_constant_s": "pos",
+                     "source": "str"},
+    "rest": {"tone_activation": "fraction", "tone_muscles": "strs", "source": "str"},
+    "controller": {"objective": Objective, "weight_x": "nonneg", "weight_y": "nonneg",
+                   "weight_z": "nonneg", "weight_azimuth": "nonneg", "weight_elevation": "nonneg",
+                   "moment_length_scale_mm": "pos", "lp": LPForm, "horizon_s": "pos",
+                   "control_interval_s": "pos", "velocity_feedback_s": "nonneg",
+                   "roll_moment_limit_n_m": "pos", "source": "str"},
+    "simulation": {"time_step_s": "pos", "duration_s": "pos", "gravity_m_per_s2": "nonneg",
+                   "settle_time_s": "nonneg", "reach_tolerance_mm": "pos",
+                   "still_speed_mm_per_s": "pos", "still_window_s": "pos",
+                   "still_distance_mm": "pos", "source": "str"},
+}
+MUSCLE_SCHEMA: dict[str, Any] = {
+    "name": "str", "origin_body": "str", "origin_mm": "vec3", "insertion_mm": "vec3",
+    "pcsa_cm2": "pos", "optimal_length_mm": "pos", "max_length_mm": "pos",
+    "tendon_ratio": "fraction", "passive_fraction": "fraction", "source": "str",
+}
+LIGAMENT_SCHEMA: dict[str, Any] = {
+    "name": "str", "skull_mm": "vec3", "mandible_mm": "vec3", "slack_length_mm": "pos",
+    "toe_strain": "pos", "stiffness_n_per_strain": "nonneg", "damping_n_s_per_m": "nonneg",
+    "source": "str",
+}
+OPTIONAL = {"meta": {"description", "frame", "length_unit"}}
+ORIGIN_BODIES = ("skull", "hyoid")
+SIDES = ("left", "right")
+
+
+# ------------------------------------------------------------------------------------------
+# Parameter sets (SI inside: m, kg, s, N)
+# ------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Sagittal Hermite profile of a constrained point's path, relative to its rest position."""
+
+    anterior_m: tuple[float, ...]
+    height_m: tuple[float, ...]
+    slope: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Muscle:
+    name: str
+    origin_body: str
+    origin_m: tuple[float, float, float]
+    insertion_m: tuple[float, float, float]
+    max_force_n: float
+    optimal_length_m: float
+    max_length_m: float
+    tendon_ratio: float
+    passive_fraction: float
+
+    @property
+    def side(self) -> str:
+        return self.name.rsplit("_", 1)[1]
+
+    @property
+    def group(self) -> str:
+        return self.name.rsplit("_", 1)[0]
+
+
+@dataclass(frozen=True)
+class Ligament:
+    name: str
+    skull_m: tuple[float, float, float]
+    mandible_m: tuple[float, float, float]
+    slack_length_m: float
+    toe_strain: float
+    stiffness_n_per_strain: float
+    damping_n_s_per_m: float
+
+
+@dataclass(frozen=True)
+class Controller:
+    objective: Objective
+    weights: tuple[float, float, float, float, float]  # x, y, z, azimuth, elevation
+    moment_length_scale_m: float
+    lp: LPForm
+    horizon_s: float
+    control_interval_s: float
+    velocity_feedback_s: float
+    roll_moment_limit_n_m: float  # used by LPForm.ROLL_LIMITED
+
+
+@dataclass(frozen=True)
+class Simulation:
+    time_step_s: float
+    duration_s: float
+    gravity_m_per_s2: float
+    settle_time_s: float
+    reach_tolerance_m: float
+    still_speed_m_per_s: float
+    still_window_s: float
+    still_distance_m: float
+
+
+@dataclass(frozen=True)
+class JawConfig:
+    """A validated config: the jaw and how it is driven. ``raw`` is the parsed TOML."""
+
+    path: str
+    name: str
+    raw: dict
+    mass_kg: float
+    centre_of_mass_m: tuple[float, float, float]
+    inertia_kg_m2: tuple[tuple[float, float, float], ...]
+    condyle_m: tuple[tuple[float, float, float], tuple[float, float, float]]  # left, right
+    joint_profile: Profile
+    joint_stiffness: float
+    joint_damping: float
+    medial_clearance_m: float
+    lateral_clearance_m: float
+    incisor_m: tuple[float, float, float]
+    molar_m: tuple[tuple[float, float, float], tuple[float, float, float]]  # left, right
+    incisor_profile: Profile
+    molar_profile: Profile
+    teeth_stiffness: float
+    teeth_damping: float
+    muscle_constants: tuple[float, float, float, float, float, float]
+    muscles: tuple[Muscle, ...]
+    ligaments: tuple[Ligament, ...]
+    tone_activation: float
+    tone_muscles: tuple[str, ...]
+    controller: Controller
+    simulation: Simulation
+
+    @property
+    def muscle_names(self) -> list[str]:
+        return [m.name for m in self.muscles]
+
+    @property
+    def hash(self) -> str:
+        """sha256 of the canonical parsed config (comments and layout do not count)."""
+        return config_hash(self.raw)
+
+
+def config_hash(raw: dict) -> str:
+    return hashlib.sha256(json.dumps(raw, sort_keys=True).encode()).hexdigest()
+
+
+# ------------------------------------------------------------------------------------------
+# Validation
+# ------------------------------------------------------------------------------------------
+
+
+class _Checker:
+    def __init__(self, path: str):
+        self.path = path
+
+    def fail(self, key: str, message: str) -> None:
+        raise ConfigError(f"{self.path}: {key}: {message}")
+
+    def keys(self, where: str, table: Any, schema: dict[str, Any], optional=()) -> None:
+        if not isinstance(table, dict):
+            self.fail(where, f"expected a table, got {type(table).__name__}")
+        for k in table:
+            if k not in schema:
+                near = difflib.get_close_matches(k, list(schema), n=3, cutoff=0.5)
+                hint = f"; did you mean {' or '.join(repr(n) for n in near)}?" if near else (
+                    f"; valid keys: {', '.join(schema)}")
+                self.fail(f"{where}.{k}", f"unknown key{hint}")
+        for k in schema:
+            if k not in table and k not in optional:
+                self.fail(f"{where}.{k}", f"missing (expected {self.describe(schema[k])})")
+
+    @staticmethod
+    def describe(kind: Any) -> str:
+        if isinstance(kind, type) and issubclass(kind, Enum):
+            return "one of " + ", ".join(repr(e.value) for e in kind)
+        return {
+            "pos": "a number > 0", "nonneg": "a number >= 0", "float": "a number",
+            "fraction": "a number in [0, 1]", "vec3": "a list of 3 numbers",
+            "mat3": "a 3x3 list of lists of numbers", "floats": "a list of numbers",
+            "str": "a string", "strs": "a list of strings",
+        }[kind]
+
+    def value(self, key: str, v: Any, kind: Any) -> Any:
+        def number(x):
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                self.fail(key, f"expected {self.describe(kind)}, got {x!r}")
+            if not math.isfinite(x):
+                self.fail(key, f"expected a finite number, got {x!r}")
+            return float(x)
+
+        if isinstance(kind, type) and issubclass(kind, Enum):
+            try:
+                return kind(v)
+            except ValueError:
+                self.fail(key, f"expected {self.describe(kind)}, got {v!r}")
+        if kind == "str":
+            if not isinstance(v, str):
+                self.fail(key, f"expected a string, got {v!r}")
+            return v
+        if kind == "strs":
+            if not isinstance(v, list) or not all(isinstance(s, str) for s in v):
+                self.fail(key, f"expected a list of strings, got {v!r}")
+            return tuple(v)
+        if kind in ("vec3", "floats"):
+            if not isinstance(v, list) or (kind == "vec3" and len(v) != 3):
+                self.fail(key, f"expected {self.describe(kind)}, got {v!r}")
+            return tuple(number(x) for x in v)
+        if kind == "mat3":
+            if not isinstance(v, list) or len(v) != 3 or not all(
+                    isinstance(r, list) and len(r) == 3 for r in v):
+                self.fail(key, f"expected {self.describe(kind)}, got {v!r}")
+            return tuple(tuple(number(x) for x in r) for r in v)
+        x = number(v)
+        if kind == "pos" and not x > 0:
+            self.fail(key, f"expected a number > 0, got {x:g}")
+        if kind == "nonneg" and x < 0:
+            self.fail(key, f"expected a number >= 0, got {x:g}")
+        if kind == "fraction" and not 0 <= x <= 1:
+            self.fail(key, f"expected a number in [0, 1], got {x:g}")
+        return x
+
+    def table(self, where: str, table: Any, schema: dict[str, Any], optional=()) -> dict:
+        self.keys(where, table, schema, optional)
+        return {k: self.value(f"{where}.{k}", table[k], schema[k]) for k in table}
+
+    def profile(self, where: str, t: dict, prefix: str) -> Profile:
+        u, h, s = (t[f"{prefix}anterior_mm"], t[f"{prefix}height_mm"], t[f"{prefix}slope"])
+        if not (len(u) == len(h) == len(s)) or len(u) < 2:
+            self.fail(f"{where}.{prefix}anterior_mm", "the profile lists must have one equal "
+                      f"length >= 2, got {len(u)}, {len(h)}, {len(s)}")
+        if any(b <= a for a, b in zip(u, u[1:])):
+            self.fail(f"{where}.{prefix}anterior_mm", f"expected increasing knots, got {list(u)}")
+        return Profile(tuple(x / 1000 for x in u), tuple(x / 1000 for x in h), tuple(s))
+
+
+def mm(v: tuple[float, ...]) -> tuple[float, ...]:
+    return tuple(x / 1000.0 for x in v)
+
+
+def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
+    """Validate a parsed config dict and build the parameter set."""
+    c = _Checker(path)
+    c.keys("<top level>", raw, {**SCHEMA, "muscles": None, "ligaments": None})
+    t = {name: c.table(name, raw[name], schema, OPTIONAL.get(name, ()))
+         for name, schema in SCHEMA.items()}
+    if not isinstance(raw["muscles"], list) or not raw["muscles"]:
+        c.fail("muscles", "expected a non-empty array of tables [[muscles]]")
+    muscles, seen = [], set()
+    for k, m in enumerate(raw["muscles"]):
+        where = f"muscles[{k}]" + (f" ({m['name']})" if isinstance(m, dict) and
+                                    isinstance(m.get("name"), str) else "")
+        d = c.table(where, m, MUSCLE_SCHEMA)
+        name = d["name"]
+        if name in seen:
+            c.fail(f"{where}.name", "duplicate muscle name")
+        seen.add(name)
+        if not name.endswith(SIDES) or name.rsplit("_", 1)[1] not in SIDES or name != name.lower():
+            c.fail(f"{where}.name", "expected a snake_case anatomical name ending in _left or "
+                   f"_right, got {name!r}")
+        if d["origin_body"] not in ORIGIN_BODIES:
+            c.fail(f"{where}.origin_body", f"expected one of {ORIGIN_BODIES}, got "
+                   f"{d['origin_body']!r}")
+        length = float(np.linalg.norm(np.subtract(d["origin_mm"], d["insertion_mm"])))
+        if length < 1.0:
+            c.fail(f"{where}.insertion_mm", f"origin and insertion coincide ({length:.3g} mm "
+                   "apart); expected a muscle at least 1 mm long")
+        if d["max_length_mm"] <= d["optimal_length_mm"]:
+            c.fail(f"{where}.max_length_mm", f"expected more than optimal_length_mm "
+                   f"({d['optimal_length_mm']:g}), got {d['max_length_mm']:g}")
+        if d["tendon_ratio"] >= 1.0:
+            c.fail(f"{where}.tendon_ratio", "expected a number in [0, 1), got 1")
+        fmax = d["pcsa_cm2"] * t["muscle_model"]["specific_tension_n_per_cm2"]
+        muscles.append(Muscle(name, d["origin_body"], mm(d["origin_mm"]), mm(d["insertion_mm"]),
+                              fmax, d["optimal_length_mm"] / 1000, d["max_length_mm"] / 1000,
+                              d["tendon_ratio"], d["passive_fraction"]))
+    ligs = []
+    for k, g in enumerate(raw.get("ligaments", [])):
+        where = f"ligaments[{k}]"
+        d = c.table(where, g, LIGAMENT_SCHEMA)
+        ligs.append(Ligament(d["name"], mm(d["skull_mm"]), mm(d["mandible_mm"]),
+                             d["slack_length_mm"] / 1000, d["toe_strain"],
+                             d["stiffness_n_per_strain"], d["damping_n_s_per_m"]))
+    groups = {m.group for m in muscles}
+    for g in t["rest"]["tone_muscles"]:
+        if g not in groups:
+            near = difflib.get_close_matches(g, sorted(groups), n=2)
+            c.fail("rest.tone_muscles", f"unknown muscle group {g!r}"
+                   + (f"; did you mean {' or '.join(near)}?" if near else ""))
+    inertia = np.array(t["mandible"]["inertia_kg_mm2"])
+    if not np.allclose(inertia, inertia.T) or np.any(np.linalg.eigvalsh(inertia) <= 0):
+        c.fail("mandible.inertia_kg_mm2", "expected a symmetric positive definite tensor")
+    mmod, ctl, sim, j, th = (t["muscle_model"], t["controller"], t["simulation"], t["joint"],
+                             t["teeth"])
+    if sim["time_step_s"] > ctl["control_interval_s"]:
+        c.fail("simulation.time_step_s", "expected at most controller.control_interval_s")
+    return JawConfig(
+        path=path,
+        name=t["meta"]["name"],
+        raw=copy.deepcopy(raw),
+        mass_kg=t["mandible"]["mass_kg"],
+        centre_of_mass_m=mm(t["mandible"]["centre_of_mass_mm"]),
+        inertia_kg_m2=tuple(tuple(x * 1e-6 for x in r) for r in inertia.tolist()),
+        condyle_m=(mm(j["condyle_left_mm"]), mm(j["condyle_right_mm"])),
+        joint_profile=c.profile("joint", j, "profile_"),
+        joint_stiffness=j["contact_stiffness_n_per_m"],
+        joint_damping=j["contact_damping_n_s_per_m"],
+        medial_clearance_m=j["medial_clearance_mm"] / 1000,
+        lateral_clearance_m=j["lateral_clearance_mm"] / 1000,
+        incisor_m=mm(th["incisor_mm"]),
+        molar_m=(mm(th["molar_left_mm"]), mm(th["molar_right_mm"])),
+        incisor_profile=c.profile("teeth", th, "incisor_profile_"),
+        molar_profile=c.profile("teeth", th, "molar_profile_"),
+        teeth_stiffness=th["contact_stiffness_n_per_m"],
+        teeth_damping=th["contact_damping_n_s_per_m"],
+        muscle_constants=(mmod["active_force_length_half_width"],
+                          mmod["max_shortening_velocity_fibre_lengths_per_s"],
+                          mmod["force_velocity_curvature"], mmod["eccentric_force_ratio"],
+                          mmod["activation_time_constant_s"],
+                          mmod["deactivation_time_constant_s"]),
+        muscles=tuple(muscles),
+        ligaments=tuple(ligs),
+        tone_activation=t["rest"]["tone_activation"],
+        tone_muscles=t["rest"]["tone_muscles"],
+        controller=Controller(
+            ctl["objective"],
+            (ctl["weight_x"], ctl["weight_y"], ctl["weight_z"], ctl["weight_azimuth"],
+             ctl["weight_elevation"]),
+            ctl["moment_length_scale_mm"] / 1000, ctl["lp"], ctl["horizon_s"],
+            ctl["control_interval_s"], ctl["velocity_feedback_s"], ctl["roll_moment_limit_n_m"]),
+        simulation=Simulation(sim["time_step_s"], sim["duration_s"], sim["gravity_m_per_s2"],
+                              sim["settle_time_s"], sim["reach_tolerance_mm"] / 1000,
+                              sim["still_speed_mm_per_s"] / 1000, sim["still_window_s"],
+                              sim["still_distance_mm"] / 1000),
+    )
+
+
+def read_toml(path: str | Path) -> dict:
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"{p}: config file not found")
+    try:
+        return tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p}: not valid TOML: {exc}") from None
+
+
+def load_config(path: str | Path) -> JawConfig:
+    """Read and validate a config file."""
+    return parse_config(read_toml(path), str(path))

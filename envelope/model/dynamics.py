@@ -1,0 +1,252 @@
+"""Newton-Euler dynamics of the mandible and its linearly implicit time step.
+
+State (SI, skull frame): centre-of-mass position ``p`` [m], orientation quaternion ``q``, linear
+velocity ``v`` [m/s], angular velocity ``w`` [rad/s] and one activation per muscle. Every force
+element (muscle, condyle and tooth contact, joint wall, ligament, gravity) acts at a point; its
+force and moment about the centre of mass add up to the six-component wrench
+
+    m dv/dt = F,      I dw/dt = M - w x (I w),      I = R I_body R^T.
+
+Contacts make the system stiff (2e6 N/m on a 0.05 kg effective mass), and force-velocity
+damping of strong muscles more so. The step is linearly implicit (a Rosenbrock-Euler step on
+the velocities): with D = dF/dV and K = dF/dX the damping and stiffness of all elements,
+projected on the six velocity coordinates,
+
+    (M - dt D - dt^2 K) dV = dt (F + dt K V),    V += dV,    X += dt V,
+
+which stays stable at steps where explicit schemes diverge; activations are integrated exactly
+for the excitation held over the step (:func:`envelope.model.muscle.activation_step`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .contact import blankevoort_force, penalty_force, profile_gap
+from .muscle import (
+    activation_step,
+    active_force_length,
+    active_force_length_slope,
+    force_velocity,
+    force_velocity_slope,
+    passive_force_length,
+    passive_force_length_slope,
+)
+from .rigid import quat_integrate, quat_to_matrix
+
+
+class Kernel(NamedTuple):
+    """The model as flat SI arrays for the compiled kernels (built by :mod:`envelope.model.jaw`).
+
+    Body-frame points are relative to the centre of mass at rest with the rest orientation as
+    the identity; world points are in the skull frame.
+    """
+
+    mass: float
+    gravity: float
+    inertia_body: np.ndarray  # (3, 3) kg m^2 about the centre of mass
+    muscle_origin: np.ndarray  # (n, 3) fixed end, world
+    muscle_insertion: np.ndarray  # (n, 3) mandible end, body
+    muscle_max_force: np.ndarray  # (n,) N
+    muscle_optimal_length: np.ndarray  # (n,) m, muscle-tendon length at optimal fibre length
+    muscle_tendon_ratio: np.ndarray  # (n,)
+    muscle_max_length: np.ndarray  # (n,) m, passive curve reaches its fraction here
+    muscle_passive_fraction: np.ndarray  # (n,)
+    muscle_constants: np.ndarray  # (6,) fL half width, v_max [l_f/s], k, f_ecc, tau_a, tau_d
+    profile_point: np.ndarray  # (c, 3) body
+    profile_rest: np.ndarray  # (c, 3) world
+    profile_knots: np.ndarray  # (c, K) m, padded with the last value
+    profile_heights: np.ndarray  # (c, K) m
+    profile_slopes: np.ndarray  # (c, K)
+    profile_count: np.ndarray  # (c,) int, knots used
+    profile_stiffness: np.ndarray  # (c,) N/m
+    profile_damping: np.ndarray  # (c,) N s/m
+    wall_point: np.ndarray  # (w, 3) body
+    wall_origin: np.ndarray  # (w, 3) world, a point of the wall plane
+    wall_normal: np.ndarray  # (w, 3) world, direction of the wall's push
+    wall_stiffness: np.ndarray  # (w,)
+    wall_damping: np.ndarray  # (w,)
+    ligament_skull: np.ndarray  # (l, 3) world
+    ligament_mandible: np.ndarray  # (l, 3) body
+    ligament_slack: np.ndarray  # (l,) m
+    ligament_toe_strain: np.ndarray  # (l,)
+    ligament_stiffness: np.ndarray  # (l,) N per unit strain
+    ligament_damping: np.ndarray  # (l,) N s/m
+
+
+@njit(cache=True)
+def _accumulate(point_rel, direction, magnitude, dmag_dpos, dmag_dvel, F6, K6, D6):
+    """Add a force ``magnitude * direction`` acting at ``point_rel`` (relative to the centre of
+    mass) to the wrench ``F6``, and its rank-one stiffness/damping along the generalised
+    direction g = (n, r x n) to ``K6``/``D6`` (dmag_* are derivatives of the magnitude with
+    respect to the point's displacement/velocity along ``direction``)."""
+    g = np.empty(6)
+    g[0], g[1], g[2] = direction[0], direction[1], direction[2]
+    g[3] = point_rel[1] * direction[2] - point_rel[2] * direction[1]
+    g[4] = point_rel[2] * direction[0] - point_rel[0] * direction[2]
+    g[5] = point_rel[0] * direction[1] - point_rel[1] * direction[0]
+    for i in range(6):
+        F6[i] += magnitude * g[i]
+        for j in range(6):
+            K6[i, j] += dmag_dpos * g[i] * g[j]
+            D6[i, j] += dmag_dvel * g[i] * g[j]
+
+
+@njit(cache=True)
+def evaluate(kernel, p, R, v, w, a, F6, K6, D6, muscle_force, muscle_active,
+             muscle_passive, muscle_length, profile_force, wall_force, ligament_force, gap_out):
+    """Fill the wrench about the centre of mass ``F6`` [N, N m] (gravity, gyroscopic term
+    excluded), its stiffness ``K6`` and damping ``D6``, the force of every element [N] and the
+    gaps of the contacts then the walls [m] (negative = overlap)."""
+    F6[:] = 0.0
+    K6[:, :] = 0.0
+    D6[:, :] = 0.0
+    F6[2] -= kernel.mass * kernel.gravity
+    hw, vmax, curv, fecc = (kernel.muscle_constants[0], kernel.muscle_constants[1],
+                            kernel.muscle_constants[2], kernel.muscle_constants[3])
+    r = np.empty(3)
+    u = np.empty(3)
+    e = np.empty(3)
+    for i in range(kernel.muscle_origin.shape[0]):
+        r[:] = R @ kernel.muscle_insertion[i]
+        u[0] = v[0] + w[1] * r[2] - w[2] * r[1]
+        u[1] = v[1] + w[2] * r[0] - w[0] * r[2]
+        u[2] = v[2] + w[0] * r[1] - w[1] * r[0]
+        d = kernel.muscle_origin[i] - (p + r)
+        length = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+        e[:] = d / length
+        ldot = -(e[0] * u[0] + e[1] * u[1] + e[2] * u[2])
+        lopt = kernel.muscle_optimal_length[i]
+        tr = kernel.muscle_tendon_ratio[i]
+        fibre = (1.0 - tr) * lopt
+        lf = (length - tr * lopt) / fibre
+        vf = ldot / (fibre * vmax)
+        fmax = kernel.muscle_max_force[i]
+        fl = active_force_length(lf, hw)
+        fv = force_velocity(vf, curv, fecc)
+        fp = passive_force_length(length, lopt, kernel.muscle_max_length[i],
+                                  kernel.muscle_passive_fraction[i])
+        active = fmax * a[i] * fl * fv
+        passive = fmax * fp
+        df_dl = fmax * (a[i] * active_force_length_slope(lf, hw) * fv / fibre
+                        + passive_force_length_slope(length, lopt, kernel.muscle_max_length[i],
+                                                     kernel.muscle_passive_fraction[i]))
+        df_dldot = fmax * a[i] * fl * force_velocity_slope(vf, curv, fecc) / (fibre * vmax)
+        # moving the insertion along e shortens the muscle: d(length) = -d(x . e)
+        _accumulate(r, e, active + passive, -max(df_dl, 0.0), -df_dldot, F6, K6, D6)
+        muscle_force[i] = active + passive
+        muscle_active[i] = active
+        muscle_passive[i] = passive
+        muscle_length[i] = length
+    nvec = np.empty(3)
+    for c in range(kernel.profile_point.shape[0]):
+        r[:] = R @ kernel.profile_point[c]
+        u[0] = v[0] + w[1] * r[2] - w[2] * r[1]
+        u[1] = v[1] + w[2] * r[0] - w[0] * r[2]
+        u[2] = v[2] + w[0] * r[1] - w[1] * r[0]
+        rel = p + r - kernel.profile_rest[c]
+        k = kernel.profile_count[c]
+        gap, nx, nz = profile_gap(rel[0], rel[2], kernel.profile_knots[c, :k],
+                                  kernel.profile_heights[c, :k], kernel.profile_slopes[c, :k])
+        nvec[0], nvec[1], nvec[2] = nx, 0.0, nz
+        gap_rate = nx * u[0] + nz * u[2]
+        f = penalty_force(gap, gap_rate, kernel.profile_stiffness[c], kernel.profile_damping[c])
+        profile_force[c] = f
+        gap_out[c] = gap
+        if f > 0.0:
+            _accumulate(r, nvec, f, -kernel.profile_stiffness[c], -kernel.profile_damping[c],
+                        F6, K6, D6)
+    for c in range(kernel.wall_point.shape[0]):
+        r[:] = R @ kernel.wall_point[c]
+        u[0] = v[0] + w[1] * r[2] - w[2] * r[1]
+        u[1] = v[1] + w[2] * r[0] - w[0] * r[2]
+        u[2] = v[2] + w[0] * r[1] - w[1] * r[0]
+        nvec[:] = kernel.wall_normal[c]
+        gap = np.dot(nvec, p + r - kernel.wall_origin[c])
+        f = penalty_force(gap, np.dot(nvec, u), kernel.wall_stiffness[c], kernel.wall_damping[c])
+        wall_force[c] = f
+        gap_out[kernel.profile_point.shape[0] + c] = gap
+        if f > 0.0:
+            _accumulate(r, nvec, f, -kernel.wall_stiffness[c], -kernel.wall_damping[c],
+                        F6, K6, D6)
+    for i in range(kernel.ligament_skull.shape[0]):
+        r[:] = R @ kernel.ligament_mandible[i]
+        u[0] = v[0] + w[1] * r[2] - w[2] * r[1]
+        u[1] = v[1] + w[2] * r[0] - w[0] * r[2]
+        u[2] = v[2] + w[0] * r[1] - w[1] * r[0]
+        d = kernel.ligament_skull[i] - (p + r)
+        length = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+        e[:] = d / length
+        f, df = blankevoort_force(length, kernel.ligament_slack[i],
+                                  kernel.ligament_toe_strain[i], kernel.ligament_stiffness[i])
+        damping = 0.0
+        if f > 0.0:
+            damping = kernel.ligament_damping[i]
+            f = max(0.0, f - damping * np.dot(e, u))
+        ligament_force[i] = f
+        if f > 0.0:
+            _accumulate(r, e, f, -df, -damping, F6, K6, D6)
+
+
+@njit(cache=True)
+def _solve_spd6(A, b):
+    """Solve the symmetric positive definite 6x6 system A x = b by Cholesky."""
+    L = np.zeros((6, 6))
+    for i in range(6):
+        for j in range(i + 1):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                L[i, i] = math.sqrt(s)
+            else:
+                L[i, j] = s / L[j, j]
+    y = np.empty(6)
+    for i in range(6):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * y[k]
+        y[i] = s / L[i, i]
+    x = np.empty(6)
+    for i in range(5, -1, -1):
+        s = y[i]
+        for k in range(i + 1, 6):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+    return x
+
+
+@njit(cache=True)
+def step(kernel, p, q, v, w, a, excitation, dt, F6, K6, D6, muscle_force, muscle_active,
+         muscle_passive, muscle_length, profile_force, wall_force, ligament_force, gap):
+    """Advance the state in place by one linearly implicit step of ``dt`` [s] with the given
+    excitations held; the force outputs hold the values at the start of the step."""
+    R = quat_to_matrix(q)
+    evaluate(kernel, p, R, v, w, a, F6, K6, D6, muscle_force, muscle_active, muscle_passive,
+             muscle_length, profile_force, wall_force, ligament_force, gap)
+    inertia = R @ kernel.inertia_body @ R.T
+    Iw = inertia @ w
+    F6[3] -= w[1] * Iw[2] - w[2] * Iw[1]
+    F6[4] -= w[2] * Iw[0] - w[0] * Iw[2]
+    F6[5] -= w[0] * Iw[1] - w[1] * Iw[0]
+    A = -dt * D6 - dt * dt * K6
+    for i in range(3):
+        A[i, i] += kernel.mass
+        for j in range(3):
+            A[3 + i, 3 + j] += inertia[i, j]
+    V = np.empty(6)
+    V[:3] = v
+    V[3:] = w
+    rhs = dt * (F6 + dt * (K6 @ V))
+    dV = _solve_spd6(A, rhs)
+    v += dV[:3]
+    w += dV[3:]
+    p += dt * v
+    q[:] = quat_integrate(q, w, dt)
+    tau_a, tau_d = kernel.muscle_constants[4], kernel.muscle_constants[5]
+    for i in range(a.shape[0]):
+        a[i] = activation_step(a[i], excitation[i], dt, tau_a, tau_d)

@@ -1,0 +1,243 @@
+"""The jaw model: a config turned into compiled arrays, a state, and a Python API to step it.
+
+>>> jaw = JawModel(load_config("configs/default.toml"))
+>>> state = jaw.rest_state()
+>>> out = jaw.advance(state, excitation, duration_s=0.1)   # returns a Sample of outputs
+
+Frames: the skull frame (x anterior, y left, z superior) is the world; the mandible frame
+coincides with it at the closed position, with its origin at the centre of mass.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..config import JawConfig
+from .dynamics import Kernel, evaluate, step
+from .rigid import orientation_angles, quat_to_matrix
+
+CONTACT_NAMES = ("condyle_left", "condyle_right", "incisor", "molar_left", "molar_right")
+WALL_NAMES = ("condyle_left_medial", "condyle_left_lateral", "condyle_right_medial",
+              "condyle_right_lateral")
+
+
+@dataclass
+class State:
+    """Mandible state (SI, skull frame); arrays are updated in place by the integrator."""
+
+    p: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+    a: np.ndarray
+    t: float = 0.0
+
+    def copy(self) -> "State":
+        return State(self.p.copy(), self.q.copy(), self.v.copy(), self.w.copy(), self.a.copy(),
+                     self.t)
+
+
+@dataclass
+class Outputs:
+    """Force outputs of one evaluation [N]; preallocated work arrays for the kernels."""
+
+    n_muscles: int
+    n_ligaments: int
+    F6: np.ndarray = field(init=False)
+    K6: np.ndarray = field(init=False)
+    D6: np.ndarray = field(init=False)
+    muscle_force: np.ndarray = field(init=False)
+    muscle_active: np.ndarray = field(init=False)
+    muscle_passive: np.ndarray = field(init=False)
+    muscle_length: np.ndarray = field(init=False)
+    contact_force: np.ndarray = field(init=False)
+    wall_force: np.ndarray = field(init=False)
+    ligament_force: np.ndarray = field(init=False)
+    gap: np.ndarray = field(init=False)  # contacts then walls [m], negative = overlap
+
+    def __post_init__(self):
+        self.F6 = np.zeros(6)
+        self.K6 = np.zeros((6, 6))
+        self.D6 = np.zeros((6, 6))
+        self.muscle_force = np.zeros(self.n_muscles)
+        self.muscle_active = np.zeros(self.n_muscles)
+        self.muscle_passive = np.zeros(self.n_muscles)
+        self.muscle_length = np.zeros(self.n_muscles)
+        self.contact_force = np.zeros(len(CONTACT_NAMES))
+        self.wall_force = np.zeros(len(WALL_NAMES))
+        self.ligament_force = np.zeros(self.n_ligaments)
+        self.gap = np.zeros(len(CONTACT_NAMES) + len(WALL_NAMES))
+
+    def args(self) -> tuple:
+        return (self.F6, self.K6, self.D6, self.muscle_force, self.muscle_active,
+                self.muscle_passive, self.muscle_length, self.contact_force, self.wall_force,
+                self.ligament_force, self.gap)
+
+
+def _profile_arrays(profiles) -> tuple[np.ndarray, ...]:
+    kmax = max(len(p.anterior_m) for p in profiles)
+    knots = np.zeros((len(profiles), kmax))
+    heights = np.zeros_like(knots)
+    slopes = np.zeros_like(knots)
+    count = np.zeros(len(profiles), dtype=np.int64)
+    for i, p in enumerate(profiles):
+        n = len(p.anterior_m)
+        knots[i, :n], heights[i, :n], slopes[i, :n] = p.anterior_m, p.height_m, p.slope
+        count[i] = n
+    return knots, heights, slopes, count
+
+
+def build_kernel(cfg: JawConfig) -> Kernel:
+    """Flatten a config into the SI arrays of :class:`Kernel`."""
+    com = np.array(cfg.centre_of_mass_m)
+    ms = cfg.muscles
+    points = [cfg.condyle_m[0], cfg.condyle_m[1], cfg.incisor_m, cfg.molar_m[0], cfg.molar_m[1]]
+    profiles = [cfg.joint_profile, cfg.joint_profile, cfg.incisor_profile, cfg.molar_profile,
+                cfg.molar_profile]
+    knots, heights, slopes, count = _profile_arrays(profiles)
+    stiff = [cfg.joint_stiffness] * 2 + [cfg.teeth_stiffness] * 3
+    damp = [cfg.joint_damping] * 2 + [cfg.teeth_damping] * 3
+    walls_point, walls_origin, walls_normal = [], [], []
+    for side, c in zip((1.0, -1.0), cfg.condyle_m):
+        c = np.array(c)
+        # medial wall pushes laterally, lateral wall pushes medially (left: +y is lateral)
+        walls_point += [c, c]
+        walls_origin += [c - side * np.array([0, cfg.medial_clearance_m, 0]),
+                         c + side * np.array([0, cfg.lateral_clearance_m, 0])]
+        walls_normal += [np.array([0.0, side, 0.0]), np.array([0.0, -side, 0.0])]
+    lig = cfg.ligaments
+
+    def arr(x, shape=(0, 3)):
+        a = np.array(x, dtype=float)
+        return a.reshape(shape) if a.size == 0 else a
+
+    return Kernel(
+        mass=cfg.mass_kg,
+        gravity=cfg.simulation.gravity_m_per_s2,
+        inertia_body=np.array(cfg.inertia_kg_m2),
+        muscle_origin=arr([m.origin_m for m in ms]),
+        muscle_insertion=arr([m.insertion_m for m in ms]) - com,
+        muscle_max_force=arr([m.max_force_n for m in ms], (0,)),
+        muscle_optimal_length=arr([m.optimal_length_m for m in ms], (0,)),
+        muscle_tendon_ratio=arr([m.tendon_ratio for m in ms], (0,)),
+        muscle_max_length=arr([m.max_length_m for m in ms], (0,)),
+        muscle_passive_fraction=arr([m.passive_fraction for m in ms], (0,)),
+        muscle_constants=np.array(cfg.muscle_constants, dtype=float),
+        profile_point=np.array(points) - com,
+        profile_rest=np.array(points),
+        profile_knots=knots,
+        profile_heights=heights,
+        profile_slopes=slopes,
+        profile_count=count,
+        profile_stiffness=np.array(stiff, dtype=float),
+        profile_damping=np.array(damp, dtype=float),
+        wall_point=np.array(walls_point) - com,
+        wall_origin=np.array(walls_origin),
+        wall_normal=np.array(walls_normal),
+        wall_stiffness=np.full(4, cfg.joint_stiffness),
+        wall_damping=np.full(4, cfg.joint_damping),
+        ligament_skull=arr([g.skull_m for g in lig]),
+        ligament_mandible=arr([g.mandible_m for g in lig]) - com,
+        ligament_slack=arr([g.slack_length_m for g in lig], (0,)),
+        ligament_toe_strain=arr([g.toe_strain for g in lig], (0,)),
+        ligament_stiffness=arr([g.stiffness_n_per_strain for g in lig], (0,)),
+        ligament_damping=arr([g.damping_n_s_per_m for g in lig], (0,)),
+    )
+
+
+@dataclass(frozen=True)
+class Sample:
+    """Model outputs at one instant, in SI (positions in m, skull frame; angles in rad)."""
+
+    t: float
+    incisor: np.ndarray
+    condyle_left: np.ndarray
+    condyle_right: np.ndarray
+    angles: tuple[float, float, float]  # azimuth, elevation, roll
+    activation: np.ndarray
+    muscle_length: np.ndarray
+    muscle_force: np.ndarray
+    muscle_active: np.ndarray
+    muscle_passive: np.ndarray
+    contact_force: np.ndarray  # CONTACT_NAMES
+    wall_force: np.ndarray  # WALL_NAMES
+    ligament_force: np.ndarray
+    gap: np.ndarray  # contacts then walls [m], negative = overlap
+
+
+class JawModel:
+    """The mandible with its muscles, joints, ligaments and teeth, built from a config."""
+
+    def __init__(self, config: JawConfig):
+        self.config = config
+        self.kernel = build_kernel(config)
+        self.n_muscles = len(config.muscles)
+        self.muscle_names = config.muscle_names
+        self.ligament_names = [g.name for g in config.ligaments]
+        self.com_rest = np.array(config.centre_of_mass_m)
+        self.incisor_body = np.array(config.incisor_m) - self.com_rest
+        self.condyle_body = np.array(config.condyle_m) - self.com_rest
+        groups = set(config.tone_muscles)
+        self.tone = np.array([config.tone_activation if m.group in groups else 0.0
+                              for m in config.muscles])
+        self._rest: State | None = None
+
+    # -- states -------------------------------------------------------------------------------
+    def closed_state(self, activation: np.ndarray | None = None) -> State:
+        """The config's closed position, at rest, with the given (default: tone) activation."""
+        a = self.tone.copy() if activation is None else np.array(activation, dtype=float)
+        return State(self.com_rest.copy(), np.array([1.0, 0, 0, 0]), np.zeros(3), np.zeros(3), a)
+
+    def rest_state(self) -> State:
+        """The closed position settled under gravity and resting tone (the start of every
+        movement): ``settle_time_s`` of simulation from :meth:`closed_state`, clock reset."""
+        if self._rest is None:
+            s = self.closed_state()
+            self.advance(s, self.tone, self.config.simulation.settle_time_s)
+            s.v[:] = 0.0
+            s.w[:] = 0.0
+            s.t = 0.0
+            self._rest = s
+        return self._rest.copy()
+
+    # -- stepping -----------------------------------------------------------------------------
+    def advance(self, state: State, excitation: np.ndarray, duration_s: float,
+                time_step_s: float | None = None, outputs: Outputs | None = None) -> Outputs:
+        """Integrate ``state`` in place for ``duration_s`` with constant excitations [0, 1]."""
+        dt = self.config.simulation.time_step_s if time_step_s is None else time_step_s
+        out = outputs or Outputs(self.n_muscles, len(self.ligament_names))
+        u = np.clip(np.asarray(excitation, dtype=float), 0.0, 1.0)
+        n = int(round(duration_s / dt))
+        for _ in range(n):
+            step(self.kernel, state.p, state.q, state.v, state.w, state.a, u, dt, *out.args())
+        state.t += n * dt
+        return out
+
+    def sample(self, state: State) -> Sample:
+        """All outputs at ``state`` (forces evaluated there)."""
+        out = Outputs(self.n_muscles, len(self.ligament_names))
+        R = quat_to_matrix(state.q)
+        evaluate(self.kernel, state.p, R, state.v, state.w, state.a, *out.args())
+        return Sample(
+            t=state.t,
+            incisor=state.p + R @ self.incisor_body,
+            condyle_left=state.p + R @ self.condyle_body[0],
+            condyle_right=state.p + R @ self.condyle_body[1],
+            angles=orientation_angles(R),
+            activation=state.a.copy(),
+            muscle_length=out.muscle_length.copy(),
+            muscle_force=out.muscle_force.copy(),
+            muscle_active=out.muscle_active.copy(),
+            muscle_passive=out.muscle_passive.copy(),
+            contact_force=out.contact_force.copy(),
+            wall_force=out.wall_force.copy(),
+            ligament_force=out.ligament_force.copy(),
+            gap=out.gap.copy(),
+        )
+
+    def indices(self, *groups: str, side: str | None = None) -> np.ndarray:
+        """Indices of the muscles in the given groups (e.g. 'geniohyoid'), optionally one side."""
+        return np.array([i for i, m in enumerate(self.config.muscles)
+                         if m.group in groups and (side is None or m.side == side)], dtype=int)

@@ -1,0 +1,550 @@
+"""Build ``configs/default.toml`` and ``configs/cey.toml`` from the published data.
+
+Developer tool, not part of the installed package: it reads the parameter tables in
+``../shared/data`` (dynjaw, cey, exosim, literature), converts every position once into the
+project's skull frame (x anterior, y left, z superior, mm) and writes the configs with a
+``source`` on every table.  Run it from the repository root::
+
+    python tools/build_configs.py ../shared/data
+
+The modelling choices that are not in the data (joint and tooth profiles, stiffnesses, resting
+tone, controller settings) are written here once, each with its rationale; see docs/model.md.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+DYNJAW = "artisynth/artisynth_models@bcda205032fb src/artisynth/models/dynjaw"
+CEY = "artisynth/artisynth_models@bcda205032fb src/artisynth/models/mandibleOpening"
+EXOSIM = "paulotto/exosim@b0678ec13ef5 resources/json/jaw_2"
+
+#: dynjaw/cey frame (x left, y posterior, z superior) -> project frame (x anterior, y left, z up)
+R_DATA = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+#: exosim frame (x left, y superior, z anterior) -> project frame
+R_EXOSIM = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+DYNJAW_NAMES = {
+    "anterior temporalis": "anterior_temporalis",
+    "middle temporalis": "middle_temporalis",
+    "posterior temporalis": "posterior_temporalis",
+    "superficial masseter": "superficial_masseter",
+    "deep masseter": "deep_masseter",
+    "medial pterygoid": "medial_pterygoid",
+    "superior lateral pterygoid": "superior_lateral_pterygoid",
+    "inferior lateral pterygoid": "inferior_lateral_pterygoid",
+    "anterior digastric": "anterior_digastric",
+    "anterior mylohyoid": "anterior_mylohyoid",
+    "posterior mylohyoid": "posterior_mylohyoid",
+    "geniohyoid": "geniohyoid",
+}
+CEY_NAMES = {
+    "superficial_masseter": "superficial_masseter",
+    "deep_masseter": "deep_masseter",
+    "anterior_temporal": "anterior_temporalis",
+    "middle_temporal": "middle_temporalis",
+    "posterior_temporal": "posterior_temporalis",
+    "medial_pterygoid": "medial_pterygoid",
+    "superior_lateral_pterygoid": "superior_lateral_pterygoid",
+    "inferior_lateral_pterygoid": "inferior_lateral_pterygoid",
+    "digastric": "anterior_digastric",
+    "anterior_mylohyoid": "anterior_mylohyoid",
+    "posterior_mylohyoid": "posterior_mylohyoid",
+    "geniohyoid": "geniohyoid",
+}
+CLOSERS = [
+    "anterior_temporalis",
+    "middle_temporalis",
+    "posterior_temporalis",
+    "superficial_masseter",
+    "deep_masseter",
+    "medial_pterygoid",
+]
+
+
+def read(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def to_project(p) -> np.ndarray:
+    return R_DATA @ np.asarray(p, dtype=float)
+
+
+def fmt(x) -> str:
+    if isinstance(x, str):
+        return '"' + x.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(x, bool):
+        return "true" if x else "false"
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    if isinstance(x, (float, np.floating)):
+        v = float(x)
+        if v == 0.0:
+            return "0.0"
+        s = f"{v:.6g}"
+        return s if any(c in s for c in ".e") else s + ".0"
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(fmt(v) for v in x) + "]"
+    raise TypeError(type(x))
+
+
+def table(name: str, items: dict, array: bool = False) -> str:
+    head = f"[[{name}]]" if array else f"[{name}]"
+    lines = [head]
+    for k, v in items.items():
+        if k.startswith("#"):
+            lines.append(f"# {v}")
+        else:
+            lines.append(f"{k} = {fmt(v)}")
+    return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------------------------
+# Modelling choices shared by both subjects (not in the data; rationale in docs/model.md)
+# --------------------------------------------------------------------------------------------
+
+
+def muscle_model_table() -> dict:
+    return {
+        "specific_tension_n_per_cm2": 40.0,
+        "active_force_length_half_width": 0.5,
+        "max_shortening_velocity_fibre_lengths_per_s": 10.0,
+        "force_velocity_curvature": 0.25,
+        "eccentric_force_ratio": 1.5,
+        "activation_time_constant_s": 0.010,
+        "deactivation_time_constant_s": 0.040,
+        "source": (
+            "specific tension 40 N/cm2, raised-cosine force-length (zero at 0.5 and 1.5 optimal "
+            "fibre lengths) and activation/deactivation time constants 10/40 ms: "
+            "shared/data/literature/hill_model_constants.csv (Peck et al. 2000 via ArtiSynth "
+            "PeckAxialMuscle; exosim ChMuscle.h). Max shortening velocity 10 fibre lengths/s: the "
+            "usual default named in the same file (no jaw-specific value published). Hill "
+            "curvature 0.25 and eccentric plateau 1.5 Fmax: textbook Hill-type constants "
+            "(e.g. Zajac 1989, Crit Rev Biomed Eng 17:359)."
+        ),
+    }
+
+
+def joint_profile() -> dict:
+    """Sagittal profile of the condyle-centre path (offset surface of fossa and eminence)."""
+    t40 = math.tan(math.radians(40.0))
+    t10 = math.tan(math.radians(10.0))
+    # Fossa behind the rest position: h(u) = -t40 u + b u^2 with its apex 3 mm behind rest,
+    # continued down the postglenoid process; eminence ahead: dynjaw's cubic path to (12, -5)
+    # with true tangent slopes; crest at 16 mm; anterior slope of the tubercle beyond.
+    b = -t40 / 6.0
+    knots = [-9.0, -3.0, 0.0, 12.0, 16.0, 20.0]
+    h = [-t40 * u + b * u * u for u in knots[:3]] + [-5.0, -5.0 - t10 * 4.0 / 2.0, -5.0]
+    s = [-t40 + 2 * b * u for u in knots[:3]] + [-t10, 0.0, t10]
+    return {"profile_anterior_mm": knots, "profile_height_mm": h, "profile_slope": s}
+
+
+def joint_table(condyle_left, condyle_right, subject_note: str) -> dict:
+    d = {
+        "condyle_left_mm": condyle_left,
+        "condyle_right_mm": condyle_right,
+        **joint_profile(),
+        "contact_stiffness_n_per_m": 2.0e6,
+        "contact_damping_n_s_per_m": 300.0,
+        "medial_clearance_mm": 1.5,
+        "lateral_clearance_mm": 1.0,
+        "source": (
+            f"condyle centres: {subject_note}. Profile (condyle-centre path relative to rest, "
+            "extruded mediolaterally): eminence = dynjaw curvilinear TMJ path, cubic from (0, 0) "
+            "to 12 mm anterior, 5 mm down (shared/data/dynjaw/joint.csv curv_*), with the end "
+            "slopes as tan(40 deg) and tan(10 deg), the geometric intent, not the radians the "
+            "source code passes; fossa apex 3 mm behind rest and postglenoid wall beyond: "
+            "modelling choice matching the maxilla mesh (fossa roof highest about 3-5 mm behind "
+            "the rest contact, postglenoid process 10-15 mm behind, shared/data/README.md). "
+            "Stiffness 2e6 N/m keeps condylar sinking below 0.2 mm (method.md section 7); "
+            "damping about 0.3 of critical for a 0.05 kg effective mass. Medial/lateral "
+            "clearances: modelling choice, immediate side shift 0-2 mm (Posselt 1952; "
+            "Bennett movement)."
+        ),
+    }
+    return d
+
+
+def teeth_table(incisor, molar_left, molar_right, subject_note: str) -> dict:
+    tg = math.tan(math.radians(55.0))
+    overbite = 2.5
+    edge = 1.5 * overbite / tg  # Hermite ramp with mean slope tan(55 deg)/1.5
+    return {
+        "contact_stiffness_n_per_m": 2.0e6,
+        "contact_damping_n_s_per_m": 300.0,
+        "incisor_mm": incisor,
+        "incisor_profile_anterior_mm": [-3.0, 0.0, edge, edge + 10.0],
+        "incisor_profile_height_mm": [3.0 * tg, 0.0, -overbite, -overbite],
+        "incisor_profile_slope": [-tg, -tg, 0.0, 0.0],
+        "molar_left_mm": molar_left,
+        "molar_right_mm": molar_right,
+        "molar_profile_anterior_mm": [-5.0, 0.0, 20.0],
+        "molar_profile_height_mm": [5.0 * math.tan(math.radians(10.0)), 0.0,
+                                    -20.0 * math.tan(math.radians(10.0))],
+        "molar_profile_slope": [-math.tan(math.radians(10.0))] * 3,
+        "source": (
+            f"bite points: {subject_note}. Incisal guidance: the lower incisor point slides "
+            "forward and down the palatal surface of the upper incisors, inclined 55 deg to the "
+            "occlusal plane, to edge-to-edge at 2.5 mm overbite, then along the incisal edges "
+            "(textbook norms: overbite 2-3 mm, incisal guidance 50-60 deg; method.md section 7 "
+            "asks for incisal guidance). Molar bite planes inclined 10 deg forward-down: "
+            "shared/data/dynjaw/joint.csv biteAngle_left/right. Stiffness as the joints."
+        ),
+    }
+
+
+def rest_table() -> dict:
+    return {
+        "tone_activation": 0.02,
+        "tone_muscles": CLOSERS,
+        "source": (
+            "modelling choice: postural tone of the elevators, 2% of maximum activation (resting "
+            "surface EMG of masseter and temporalis is a few percent of maximal voluntary "
+            "clenching); enough to hold the 0.2 kg mandible against gravity on its teeth "
+            "(tests/test_statics.py)."
+        ),
+    }
+
+
+def controller_table() -> dict:
+    return {
+        "objective": "paper",
+        "weight_x": 1.0,
+        "weight_y": 1.0,
+        "weight_z": 1.0,
+        "weight_azimuth": 1.0,
+        "weight_elevation": 1.0,
+        "moment_length_scale_mm": 100.0,
+        "lp": "bounds_only",
+        "horizon_s": 0.1,
+        "control_interval_s": 0.001,
+        "velocity_feedback_s": 0.0,
+        "roll_moment_limit_n_m": 0.5,
+        "source": (
+            "objective and weights a=b=g=d=e=1, 0.1 s horizon: Koolstra & van Eijden 2001 "
+            "(method.md section 3). Moment scale 100 mm (moments in N m weighted ten times, "
+            "method.md section 7), LP form and control interval chosen by the runs in "
+            "docs/controller.md (the roll limit is used only by lp = 'roll_limited'). Velocity feedback off in the reference runs (method.md)."
+        ),
+    }
+
+
+def simulation_table() -> dict:
+    return {
+        "time_step_s": 1.0e-4,
+        "duration_s": 0.5,
+        "gravity_m_per_s2": 9.81,
+        "settle_time_s": 0.2,
+        "reach_tolerance_mm": 0.5,
+        "still_speed_mm_per_s": 2.0,
+        "still_window_s": 0.1,
+        "still_distance_mm": 0.1,
+        "source": (
+            "step 0.1 ms: convergence study in tests/test_integrator.py and docs/model.md; "
+            "0.5 s movements and reach/still criteria: method.md sections 4 and 6 and issue 3 "
+            "(still = incisor within 0.1 mm over the last 0.1 s); gravity: standard value."
+        ),
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# dynjaw -> default.toml
+# --------------------------------------------------------------------------------------------
+
+
+def landmark(rows, name) -> np.ndarray:
+    r = next(r for r in rows if r["name"] == name)
+    return to_project([float(r["x_mm"]), float(r["y_mm"]), float(r["z_mm"])])
+
+
+def dynjaw_muscles(data: Path) -> list[dict]:
+    out = []
+    for r in read(data / "dynjaw/muscles.csv"):
+        if r["in_default_muscleList"] != "1":
+            continue
+        o = to_project([float(r[f"origin_{c}"]) for c in "xyz"])
+        i = to_project([float(r[f"insertion_{c}"]) for c in "xyz"])
+        fixed_body = r["origin_body"]
+        if r["origin_body"] == "jaw":  # suprahyoids: dynjaw's origin is the mandible end
+            o, i = i, o
+            fixed_body = r["insertion_body"]
+        body = "hyoid" if fixed_body == "hyoid" else "skull"
+        name = f"{DYNJAW_NAMES[r['name']]}_{r['side']}"
+        out.append({
+            "name": name,
+            "origin_body": body,
+            "origin_mm": o,
+            "insertion_mm": i,
+            "pcsa_cm2": float(r["max_force_N"]) / 40.0,
+            "optimal_length_mm": float(r["optLen_effective_mm"]),
+            "max_length_mm": float(r["maxLen_effective_mm"]),
+            "tendon_ratio": float(r["tendon_ratio"]),
+            "passive_fraction": float(r["passive_fraction"]),
+            "source": (
+                f"shared/data/dynjaw/muscles.csv row '{r['name']},{r['side']}' ({r['source']}); "
+                "pcsa = max_force_N / 40 N/cm2; optimal length = rest length as the source "
+                f"resets it; origin = the fixed ({body}) end; frame mapped (x,y,z) = (-y,x,z)."
+            ),
+        })
+    return out
+
+
+def exosim_ligaments(data: Path, condyle_left: np.ndarray) -> list[dict]:
+    """TM ligament bands of exosim, placed relative to the condyle point, mirrored right.
+
+    exosim's stylomandibular and sphenomandibular ligaments are left out: mapped the same way
+    their attachments do not reproduce exosim's reference lengths (stylomandibular 27.5 vs
+    25.2 mm), and the sphenomandibular band then stops opening at 14 mm (docs/model.md)."""
+    rows = read(data / "exosim/ligaments.csv")
+    tmj = next(r for r in read(data / "exosim/tmj.csv")
+               if r["item"] == "tmj_constr_pos" and r["side"] == "left")
+    c_exo = np.array([float(tmj[k]) for k in ("x_m", "y_m", "z_m")]) * 1000.0
+    bands = {
+        "temporomandibular_outer_oblique": "temporomandibular_outer_oblique_left",
+        "temporomandibular_inner_horizontal": "temporomandibular_inner_horizontal_inferior_left",
+    }
+    out = []
+    for short, exo_name in bands.items():
+        r = next(r for r in rows if r["name"] == exo_name)
+        a1 = np.array([float(r[f"a1_{c}_m"]) for c in "xyz"]) * 1000.0
+        a2 = np.array([float(r[f"a2_{c}_m"]) for c in "xyz"]) * 1000.0
+        skull = condyle_left + R_EXOSIM @ (a1 - c_exo)
+        mand = condyle_left + R_EXOSIM @ (a2 - c_exo)
+        for side, sgn in (("left", 1.0), ("right", -1.0)):
+            m = np.array([1.0, sgn, 1.0])
+            out.append({
+                "name": f"{short}_{side}",
+                "skull_mm": skull * m,
+                "mandible_mm": mand * m,
+                "slack_length_mm": float(np.linalg.norm(skull - mand)),
+                "toe_strain": float(r["e_transition"]) / 2.0,
+                "stiffness_n_per_strain": 2000.0,
+                "damping_n_s_per_m": 50.0,
+                "source": (
+                    f"attachments: shared/data/exosim/ligaments.csv '{exo_name}' ({EXOSIM}), "
+                    "placed relative to exosim's left TMJ point on dynjaw's condyle point, axes "
+                    "(x,y,z)=(z,x,y)_exosim, right = mirror; slack = exosim reference length "
+                    "(e_ref = 0); Blankevoort toe region to 2*toe_strain = exosim e_transition. "
+                    "Stiffness 2000 N per unit strain: order of Blankevoort & Huiskes 1991 "
+                    "(J Biomech Eng 113:263) collateral ligaments; exosim's k_e = 100 is too soft "
+                    "to limit a jaw driven by hundreds of newtons (docs/model.md)."
+                ),
+            })
+    return out
+
+
+def build_default(data: Path) -> str:
+    lm = read(data / "dynjaw/landmarks.csv")
+    body = next(r for r in read(data / "dynjaw/bodies.csv")
+                if r["body"] == "jaw" and r["frame"].startswith("Amira"))
+    com = to_project([float(body[f"com_{c}_mm"]) for c in "xyz"])
+    Ia = np.array([
+        [float(body["Ixx"]), float(body["Ixy"]), float(body["Ixz"])],
+        [float(body["Ixy"]), float(body["Iyy"]), float(body["Iyz"])],
+        [float(body["Ixz"]), float(body["Iyz"]), float(body["Izz"])],
+    ])
+    inertia = R_DATA @ Ia @ R_DATA.T
+    cl, cr = landmark(lm, "ltmj_condyle_point"), landmark(lm, "rtmj_condyle_point")
+    incisor = landmark(lm, "lower_incisor")
+    ml, mr = landmark(lm, "lbite"), landmark(lm, "rbite")
+    parts = [
+        "# envelope model config: the reference jaw (ArtiSynth dynjaw, Peck et al. 2000).\n"
+        "# Generated by tools/build_configs.py from shared/data; edit values here freely, each\n"
+        "# table names the source of its numbers. Frame: skull, x anterior, y left, z superior,\n"
+        "# positions in mm at the closed (intercuspal) position.\n",
+        table("meta", {
+            "name": "default",
+            "description": "Symmetric reference jaw: dynjaw geometry and Peck 2000 muscles, "
+                           "12 portions per side, fixed hyoid.",
+            "frame": "skull",
+            "length_unit": "mm",
+            "source": f"{DYNJAW} (BSD-2, see configs/LICENSE-artisynth_models)",
+        }),
+        table("model", {
+            "hyoid": "fixed",
+            "source": "Koolstra & van Eijden 2001: the hyoid bone is fixed (method.md sec. 2)",
+        }),
+        table("mandible", {
+            "mass_kg": float(body["mass_kg"]),
+            "centre_of_mass_mm": com,
+            "inertia_kg_mm2": [list(row) for row in inertia],
+            "source": (
+                "shared/data/dynjaw/bodies.csv, row 'jaw, Amira/ArtiSynth world' "
+                f"({DYNJAW}/JawModel.java), rotated into the skull frame as R I R^T"
+            ),
+        }),
+        table("joint", joint_table(cl, cr, (
+            "shared/data/dynjaw/landmarks.csv ltmj/rtmj_condyle_point (condyle top lowered 4 mm)"
+        ))),
+        table("teeth", teeth_table(incisor, ml, mr, (
+            "shared/data/dynjaw/landmarks.csv lower_incisor (the tracked point), lbite, rbite"
+        ))),
+        table("muscle_model", muscle_model_table()),
+        table("rest", rest_table()),
+        table("controller", controller_table()),
+        table("simulation", simulation_table()),
+    ]
+    parts += [table("muscles", m, array=True) for m in dynjaw_muscles(data)]
+    parts += [table("ligaments", g, array=True) for g in exosim_ligaments(data, cl)]
+    return "\n".join(parts)
+
+
+# --------------------------------------------------------------------------------------------
+# cey -> cey.toml
+# --------------------------------------------------------------------------------------------
+
+
+def kabsch(src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Rigid map dst ~ R src + t (least squares); returns R, t and the RMS residual in mm."""
+    cs, cd = src.mean(0), dst.mean(0)
+    H = (src - cs).T @ (dst - cd)
+    U, _, Vt = np.linalg.svd(H)
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
+    R = Vt.T @ D @ U.T
+    t = cd - R @ cs
+    rms = float(np.sqrt(np.mean(np.sum((src @ R.T + t - dst) ** 2, axis=1))))
+    return R, t, rms
+
+
+def build_cey(data: Path) -> str:
+    dyn = {m["name"]: m for m in dynjaw_muscles(data)}
+    markers = {r["marker"]: to_project([float(r[k]) for k in ("x_mm", "y_mm", "z_mm")])
+               for r in read(data / "cey/markers.csv")}
+    muscles, src_m, dst_m = [], [], []
+    for r in read(data / "cey/muscles.csv"):
+        short = r["name"][3:]
+        if short not in CEY_NAMES:
+            continue  # stylohyoid: skull to hyoid, no action on the mandible with a fixed hyoid
+        name = f"{CEY_NAMES[short]}_{r['side']}"
+        o = to_project([float(r[f"origin_{c}"]) for c in "xyz"])
+        i = to_project([float(r[f"insertion_{c}"]) for c in "xyz"])
+        fixed = r["origin_body"]
+        if "mandible" in r["origin_body"]:
+            o, i = i, o
+            fixed = r["insertion_body"]
+        body = "hyoid" if "hyoid" in fixed else "skull"
+        ref = dyn[name]
+        rest = float(np.linalg.norm(o - i))
+        src_m.append(ref["insertion_mm"])
+        dst_m.append(i)
+        muscles.append({
+            "name": name,
+            "origin_body": body,
+            "origin_mm": o,
+            "insertion_mm": i,
+            "pcsa_cm2": float(r["max_force_N"]) / 40.0,
+            "optimal_length_mm": rest,
+            "max_length_mm": rest * ref["max_length_mm"] / ref["optimal_length_mm"],
+            "tendon_ratio": ref["tendon_ratio"],
+            "passive_fraction": float(r["passive_fraction"]),
+            "source": (
+                f"shared/data/cey/muscles.csv row '{r['name']}' ({CEY}); pcsa = max_force_N / "
+                "40 N/cm2; optimal length = rest origin-insertion distance; tendon ratio and "
+                "max/optimal length ratio from the dynjaw muscle of the same name (cey has none)"
+            ),
+        })
+    R, t, rms = kabsch(np.array(src_m), np.array(dst_m))
+    lm = read(data / "dynjaw/landmarks.csv")
+    body = next(r for r in read(data / "dynjaw/bodies.csv")
+                if r["body"] == "jaw" and r["frame"].startswith("Amira"))
+    Ia = np.array([
+        [float(body["Ixx"]), float(body["Ixy"]), float(body["Ixz"])],
+        [float(body["Ixy"]), float(body["Iyy"]), float(body["Iyz"])],
+        [float(body["Ixz"]), float(body["Iyz"]), float(body["Izz"])],
+    ])
+    inertia = R @ (R_DATA @ Ia @ R_DATA.T) @ R.T
+    com = R @ to_project([float(body[f"com_{c}_mm"]) for c in "xyz"]) + t
+
+    def mapped(name):
+        return R @ landmark(lm, name) + t
+
+    reg = (f"dynjaw landmark mapped by the rigid least-squares registration of dynjaw's 24 "
+           f"mandibular muscle attachments onto cey's (RMS residual {rms:.1f} mm); cey has none")
+    rows = read(data / "cey/markers.csv")
+
+    def centroid(prefix):
+        return np.mean([markers[r["marker"]] for r in rows if r["marker"].startswith(prefix)], 0)
+
+    condyles = {s: centroid(f"capsular_ligament_disc_{s}_lower") - np.array([0.0, 0.0, 4.0])
+                for s in ("left", "right")}
+    ligaments = []
+    for side, pre in (("left", "Lt"), ("right", "Rt")):
+        for k in range(1, 6):
+            a = markers[f"{pre}_temporomandibular_ligament_skull_{k}"]
+            b = markers[f"{pre}_temporomandibular_ligament_condyle_{k}"]
+            ligaments.append({
+                "name": f"temporomandibular_fibre_{k}_{side}",
+                "skull_mm": a,
+                "mandible_mm": b,
+                "slack_length_mm": float(np.linalg.norm(a - b)),
+                "toe_strain": 0.03,
+                "stiffness_n_per_strain": 800.0,
+                "damping_n_s_per_m": 20.0,
+                "source": (
+                    f"attachments: shared/data/cey/markers.csv {pre}_temporomandibular_ligament_"
+                    f"skull_{k}/condyle_{k} ({CEY}); slack = rest length (no slack data); "
+                    "stiffness: the default config's 2000 N per strain per band shared over five "
+                    "fibres (x2 for two bands); toe strain 0.03 as the default's exosim value"
+                ),
+            })
+    parts = [
+        "# envelope model config: subject CEY (ArtiSynth mandibleOpening, CT-based, 2016).\n"
+        "# Generated by tools/build_configs.py from shared/data. Asymmetric: left and right\n"
+        "# attachments are the subject's own. Frame: skull (CT axes rotated), x anterior, y left,\n"
+        "# z superior, mm, CT scanner origin.\n",
+        table("meta", {
+            "name": "cey",
+            "description": "Second, asymmetric subject CEY: CT-based muscle attachments and "
+                           "max forces, 12 portions per side, fixed hyoid.",
+            "frame": "skull",
+            "length_unit": "mm",
+            "source": f"{CEY} (BSD-2, see configs/LICENSE-artisynth_models)",
+        }),
+        table("model", {
+            "hyoid": "fixed",
+            "source": "Koolstra & van Eijden 2001: the hyoid bone is fixed (method.md sec. 2)",
+        }),
+        table("mandible", {
+            "mass_kg": float(body["mass_kg"]),
+            "centre_of_mass_mm": com,
+            "inertia_kg_mm2": [list(row) for row in inertia],
+            "source": (
+                "cey has no mass or inertia: dynjaw's (shared/data/dynjaw/bodies.csv), centre "
+                f"and tensor carried over by the registration below. {reg}"
+            ),
+        }),
+        table("joint", joint_table(condyles["left"], condyles["right"], (
+            "centroid of cey's lower disc capsule attachments (capsular_ligament_disc_*_lower, "
+            "shared/data/cey/markers.csv) lowered 4 mm, the convention of dynjaw's condyle point. "
+            "The articular profile is dynjaw's (cey has none)"
+        ))),
+        table("teeth", teeth_table(mapped("lower_incisor"), mapped("lbite"), mapped("rbite"),
+                                   reg)),
+        table("muscle_model", muscle_model_table()),
+        table("rest", rest_table()),
+        table("controller", controller_table()),
+        table("simulation", simulation_table()),
+    ]
+    parts += [table("muscles", m, array=True) for m in muscles]
+    parts += [table("ligaments", g, array=True) for g in ligaments]
+    return "\n".join(parts)
+
+
+def main(argv: list[str]) -> None:
+    data = Path(argv[1] if len(argv) > 1 else "../shared/data")
+    out = Path("configs")
+    (out / "default.toml").write_text(build_default(data))
+    (out / "cey.toml").write_text(build_cey(data))
+    lic = (data / "dynjaw/LICENSE-artisynth_models").read_text()
+    (out / "LICENSE-artisynth_models").write_text(lic)
+    print("wrote", out / "default.toml", out / "cey.toml")
+
+
+if __name__ == "__main__":
+    main(sys.argv)
