@@ -220,7 +220,7 @@ def controller_table() -> dict:
         "weight_z": 1.0,
         "weight_azimuth": 1.0,
         "weight_elevation": 1.0,
-        "moment_length_scale_mm": 100.0,
+        "moment_length_scale_mm": 60.0,
         "lp": "bounds_only",
         "horizon_s": 0.1,
         "control_interval_s": 0.001,
@@ -228,8 +228,8 @@ def controller_table() -> dict:
         "roll_moment_limit_n_m": 0.5,
         "source": (
             "objective and weights a=b=g=d=e=1, 0.1 s horizon: Koolstra & van Eijden 2001 "
-            "(method.md section 3). Moment scale 100 mm (moments in N m weighted ten times, "
-            "method.md section 7), LP form and control interval chosen by the runs in "
+            "(method.md section 3). Moment scale 60 mm (moments in N m weighted about 17 times, "
+            "method.md section 7), moment scale, LP form and control interval chosen by the runs in "
             "docs/controller.md (the roll limit is used only by lp = 'roll_limited'). Velocity feedback off in the reference runs (method.md)."
         ),
     }

@@ -1,0 +1,71 @@
+"""The five border movements of the 2001 paper: goals far outside the workspace along the
+clinical directions (skull frame, mm from the rest incisor)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .model.jaw import JawModel
+from .simulate import Movement, simulate
+
+#: movement name -> unit direction of its goal
+BORDER_DIRECTIONS = {
+    "opening": (0.0, 0.0, -1.0),
+    "protrusion": (1.0, 0.0, 0.0),
+    "retrusion": (-1.0, 0.0, 0.0),
+    "laterodeviation_left": (0.0, 1.0, 0.0),
+    "laterodeviation_right": (0.0, -1.0, 0.0),
+}
+
+
+def excursion_mm(name: str, displacement_mm: np.ndarray) -> float:
+    """Clinical excursion of a border movement [mm]: opening = distance from rest, protrusion
+    and retrusion = x (retrusion positive backward), laterodeviation = |y|."""
+    d = np.asarray(displacement_mm)
+    if name == "opening":
+        return float(np.linalg.norm(d))
+    if name == "protrusion":
+        return float(d[0])
+    if name == "retrusion":
+        return float(-d[0])
+    return float(abs(d[1]))
+
+
+def run_border(jaw: JawModel, distance_mm: float = 60.0) -> dict[str, Movement]:
+    """Simulate the five border movements toward goals ``distance_mm`` away."""
+    return {name: simulate(jaw, np.array(u) * distance_mm / 1000.0)
+            for name, u in BORDER_DIRECTIONS.items()}
+
+
+def border_table(jaw: JawModel, movements: dict[str, Movement]) -> pd.DataFrame:
+    """``border.csv``: one row per movement, the end state and every muscle's share."""
+    rows = []
+    for name, m in movements.items():
+        d = m.final_displacement * 1000.0
+        row = {"movement": name, "incisor_x_mm": d[0], "incisor_y_mm": d[1],
+               "incisor_z_mm": d[2], "excursion_mm": excursion_mm(name, d),
+               "azimuth_deg": float(np.degrees(m.angles[-1, 0])),
+               "elevation_deg": float(np.degrees(m.angles[-1, 1])),
+               "roll_deg": float(np.degrees(m.angles[-1, 2])),
+               "status": m.status.value, "end_time_s": float(m.time[-1]),
+               "total_muscle_force_n": float(m.muscle_force[-1].sum()),
+               "total_passive_force_n": float(m.muscle_passive[-1].sum())}
+        for j, mus in enumerate(m.muscle_names):
+            row[f"activation_{mus}"] = m.activation[-1, j]
+            row[f"active_force_{mus}_n"] = m.muscle_active[-1, j]
+            row[f"passive_force_{mus}_n"] = m.muscle_passive[-1, j]
+        for j, lig in enumerate(m.ligament_names):
+            row[f"ligament_force_{lig}_n"] = m.ligament_force[-1, j]
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def border_extents(table: pd.DataFrame) -> dict[str, float]:
+    """Clinical extents [mm] from the border movements, named as the envelope metrics."""
+    e = dict(zip(table["movement"], table["excursion_mm"]))
+    z = dict(zip(table["movement"], table["incisor_z_mm"]))
+    return {"max_opening_mm": -z["opening"], "max_opening_distance_mm": e["opening"],
+            "protrusion_mm": e["protrusion"], "retrusion_mm": e["retrusion"],
+            "laterotrusion_left_mm": e["laterodeviation_left"],
+            "laterotrusion_right_mm": e["laterodeviation_right"]}

@@ -1,0 +1,87 @@
+"""Shared fixtures: the default jaw built once per session, and a checked integration helper."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from envelope.config import load_config, parse_config, read_toml
+from envelope.model.jaw import JawModel
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_TOML = ROOT / "configs" / "default.toml"
+CEY_TOML = ROOT / "configs" / "cey.toml"
+
+OPENERS = ("anterior_digastric", "geniohyoid", "anterior_mylohyoid", "posterior_mylohyoid",
+           "inferior_lateral_pterygoid")
+CLOSERS = ("anterior_temporalis", "middle_temporalis", "posterior_temporalis",
+           "superficial_masseter", "deep_masseter", "medial_pterygoid")
+
+# Penetration allowed at any contact or joint wall [m]: 0.5 mm is a quarter of the 2 mm
+# cartilage/disc thickness and far above the ~0.2 mm static sinking the 2e6 N/m stiffness gives.
+MAX_PENETRATION_M = 0.5e-3
+CHUNK_S = 0.005  # sampling interval for the invariant checks (~50 steps of 0.1 ms)
+
+
+@pytest.fixture(scope="session")
+def jaw() -> JawModel:
+    return JawModel(load_config(DEFAULT_TOML))
+
+
+@pytest.fixture(scope="session")
+def jaw_no_gravity() -> JawModel:
+    raw = read_toml(DEFAULT_TOML)
+    raw["simulation"]["gravity_m_per_s2"] = 0.0
+    return JawModel(parse_config(raw, str(DEFAULT_TOML)))
+
+
+@pytest.fixture(scope="session")
+def mirror_perm(jaw) -> np.ndarray:
+    """Index permutation swapping every *_left muscle with its *_right partner (by name)."""
+    names = jaw.muscle_names
+    swap = {"left": "right", "right": "left"}
+    perm = []
+    for n in names:
+        group, side = n.rsplit("_", 1)
+        perm.append(names.index(f"{group}_{swap[side]}"))
+    return np.array(perm)
+
+
+def excitation(jaw: JawModel, groups, side=None, base=None, level=1.0) -> np.ndarray:
+    u = np.zeros(jaw.n_muscles) if base is None else np.array(base, dtype=float)
+    u[jaw.indices(*groups, side=side)] = level
+    return u
+
+
+class CheckedRun:
+    """Advance a state in ~5 ms chunks and check the physical invariants at every sample."""
+
+    def __init__(self):
+        self.max_penetration = 0.0
+
+    def __call__(self, jaw: JawModel, state, u, duration_s: float, time_step_s=None):
+        samples = [jaw.sample(state)]
+        n = int(round(duration_s / CHUNK_S))
+        for _ in range(n):
+            jaw.advance(state, u, CHUNK_S, time_step_s)
+            s = jaw.sample(state)
+            pen = -float(np.min(s.gap))
+            self.max_penetration = max(self.max_penetration, pen)
+            assert np.all(np.isfinite(s.incisor)), f"non-finite incisor at t={s.t}"
+            assert pen < MAX_PENETRATION_M, f"penetration {pen * 1e3:.3f} mm at t={s.t:.3f} s"
+            # activations are exact exponentials towards u in [0, 1]: rounding only
+            assert np.all(s.activation >= -1e-12) and np.all(s.activation <= 1 + 1e-12)
+            # compressive contacts, tension-only ligaments and muscles: sign is exact (max(0,.))
+            assert np.all(s.contact_force >= 0.0)
+            assert np.all(s.wall_force >= 0.0)
+            assert np.all(s.ligament_force >= 0.0)
+            assert np.all(s.muscle_force >= 0.0)
+            samples.append(s)
+        return samples
+
+
+@pytest.fixture
+def checked_run() -> CheckedRun:
+    return CheckedRun()

@@ -1,0 +1,219 @@
+"""Config validation: every bad input fails with a ConfigError naming the file and the key."""
+
+from __future__ import annotations
+
+import copy
+import re
+
+import pytest
+
+from envelope.config import SCHEMA, ConfigError, load_config, parse_config, read_toml
+
+from conftest import CEY_TOML, DEFAULT_TOML
+
+RAW = read_toml(DEFAULT_TOML)
+
+
+def _raw():
+    return copy.deepcopy(RAW)
+
+
+def _fails(raw, *words, path="x.toml"):
+    with pytest.raises(ConfigError) as exc:
+        parse_config(raw, path)
+    msg = str(exc.value)
+    assert path in msg, msg
+    for w in words:
+        assert w in msg, f"{w!r} not in {msg!r}"
+    return msg
+
+
+def test_default_parses_from_raw():
+    cfg = parse_config(_raw(), "x.toml")
+    assert len(cfg.muscles) == 24
+
+
+def test_unknown_key_suggests_the_right_one():
+    raw = _raw()
+    raw["muscles"][0]["pcsa_mm2"] = raw["muscles"][0].pop("pcsa_cm2")
+    msg = _fails(raw, "pcsa_mm2", "did you mean", "pcsa_cm2")
+    assert "muscles[0]" in msg
+
+
+def test_unknown_key_in_table():
+    raw = _raw()
+    raw["simulation"]["time_stp_s"] = 1e-4
+    _fails(raw, "simulation.time_stp_s", "did you mean", "time_step_s")
+
+
+def test_unknown_top_level_table():
+    raw = _raw()
+    raw["simulaton"] = {"x": 1}
+    _fails(raw, "simulaton", "unknown key")
+
+
+@pytest.mark.parametrize("field", ["pcsa_cm2", "origin_mm", "tendon_ratio", "name", "source"])
+def test_missing_muscle_field(field):
+    raw = _raw()
+    del raw["muscles"][3][field]
+    _fails(raw, "muscles[3]", field, "missing")
+
+
+def test_missing_table_key():
+    raw = _raw()
+    del raw["mandible"]["mass_kg"]
+    _fails(raw, "mandible.mass_kg", "missing")
+
+
+@pytest.mark.parametrize("key,value", [("pcsa_cm2", -1), ("pcsa_cm2", 0),
+                                       ("optimal_length_mm", -30.0),
+                                       ("max_length_mm", -5.0)])
+def test_negative_force_or_length(key, value):
+    raw = _raw()
+    raw["muscles"][5][key] = value
+    _fails(raw, "muscles[5]", key, "> 0")
+
+
+def test_negative_mass_and_stiffness():
+    raw = _raw()
+    raw["mandible"]["mass_kg"] = -0.2
+    _fails(raw, "mandible.mass_kg", "> 0")
+    raw = _raw()
+    raw["joint"]["contact_stiffness_n_per_m"] = -1.0
+    _fails(raw, "joint.contact_stiffness_n_per_m")
+
+
+def test_origin_equal_to_insertion():
+    raw = _raw()
+    raw["muscles"][2]["insertion_mm"] = list(raw["muscles"][2]["origin_mm"])
+    _fails(raw, "muscles[2]", "insertion_mm", "coincide")
+
+
+@pytest.mark.parametrize("table,key,value", [
+    ("mandible", "mass_kg", "heavy"),
+    ("simulation", "time_step_s", "1e-4"),
+    ("mandible", "centre_of_mass_mm", [9.5, "0", 36.0]),
+    ("mandible", "mass_kg", True),
+])
+def test_non_numeric_value(table, key, value):
+    raw = _raw()
+    raw[table][key] = value
+    _fails(raw, f"{table}.{key}", "expected")
+
+
+def test_non_numeric_muscle_value():
+    raw = _raw()
+    raw["muscles"][0]["pcsa_cm2"] = "big"
+    _fails(raw, "muscles[0]", "pcsa_cm2", "'big'")
+
+
+@pytest.mark.parametrize("table,key,value,expect", [
+    ("mandible", "centre_of_mass_mm", 9.53, "list of 3"),
+    ("mandible", "centre_of_mass_mm", [1.0, 2.0], "list of 3"),
+    ("mandible", "inertia_kg_mm2", [1.0, 2.0, 3.0], "3x3"),
+    ("rest", "tone_muscles", "masseter", "list of strings"),
+    ("meta", "name", 3, "string"),
+    ("joint", "profile_slope", 0.5, "list of numbers"),
+])
+def test_wrong_type(table, key, value, expect):
+    raw = _raw()
+    raw[table][key] = value
+    _fails(raw, f"{table}.{key}", expect)
+
+
+def test_table_of_wrong_type():
+    raw = _raw()
+    raw["controller"] = "paper"
+    _fails(raw, "controller", "table")
+
+
+def test_unknown_enum_value():
+    raw = _raw()
+    raw["controller"]["objective"] = "fastest"
+    _fails(raw, "controller.objective", "'fastest'", "paper", "incisor_acceleration")
+    raw = _raw()
+    raw["controller"]["lp"] = "simplex"
+    _fails(raw, "controller.lp", "bounds_only")
+
+
+def test_missing_file(tmp_path):
+    path = tmp_path / "nope.toml"
+    with pytest.raises(ConfigError) as exc:
+        load_config(path)
+    assert str(path) in str(exc.value) and "not found" in str(exc.value)
+
+
+def test_invalid_toml_file(tmp_path):
+    path = tmp_path / "broken.toml"
+    path.write_text(DEFAULT_TOML.read_text().replace("mass_kg = 0.2", "mass_kg = = 0.2"))
+    with pytest.raises(ConfigError) as exc:
+        load_config(path)
+    assert str(path) in str(exc.value)
+
+
+def test_edited_text_file_names_file_and_key(tmp_path):
+    path = tmp_path / "edited.toml"
+    text = DEFAULT_TOML.read_text()
+    text = text.replace("pcsa_cm2 = 3.95", "pcsa_cm2 = -1", 1)
+    path.write_text(text)
+    with pytest.raises(ConfigError) as exc:
+        load_config(path)
+    msg = str(exc.value)
+    assert str(path) in msg and "muscles[0]" in msg and "pcsa_cm2" in msg and "-1" in msg
+    # the unedited copy loads
+    path.write_text(DEFAULT_TOML.read_text())
+    assert load_config(path).name == "default"
+
+
+def test_duplicate_and_badly_named_muscles():
+    raw = _raw()
+    raw["muscles"][1]["name"] = raw["muscles"][0]["name"]
+    _fails(raw, "muscles[1]", "name", "duplicate")
+    raw = _raw()
+    raw["muscles"][1]["name"] = "AnteriorTemporalisRight"
+    _fails(raw, "muscles[1]", "name", "_left or _right")
+
+
+def test_unknown_tone_group():
+    raw = _raw()
+    raw["rest"]["tone_muscles"] = ["masseter_superficial"]
+    _fails(raw, "rest.tone_muscles", "masseter_superficial")
+
+
+def test_fraction_out_of_range():
+    raw = _raw()
+    raw["muscles"][0]["tendon_ratio"] = 1.5
+    _fails(raw, "muscles[0]", "tendon_ratio", "[0, 1]")
+
+
+# --- the shipped configs ---------------------------------------------------------------------
+
+SNAKE = re.compile(r"^[a-z]+(_[a-z]+)*_(left|right)$")
+
+
+@pytest.mark.parametrize("path", [DEFAULT_TOML, CEY_TOML], ids=["default", "cey"])
+def test_shipped_config_loads(path):
+    cfg = load_config(path)
+    names = cfg.muscle_names
+    assert len(names) == 24
+    assert len(set(names)) == 24
+    assert all(SNAKE.match(n) for n in names), names
+    groups = {}
+    for m in cfg.muscles:
+        groups.setdefault(m.group, set()).add(m.side)
+    assert len(groups) == 12 and all(v == {"left", "right"} for v in groups.values())
+
+
+@pytest.mark.parametrize("path", [DEFAULT_TOML, CEY_TOML], ids=["default", "cey"])
+def test_every_table_names_its_source(path):
+    raw = read_toml(path)
+    checked = 0
+    for key, value in raw.items():
+        tables = [value] if isinstance(value, dict) else (
+            value if isinstance(value, list) and value and isinstance(value[0], dict) else [])
+        for k, t in enumerate(tables):
+            src = t.get("source")
+            assert isinstance(src, str) and src.strip(), f"{path}: {key}[{k}] has no source"
+            checked += 1
+    assert len(raw["muscles"]) == 24 and len(raw.get("ligaments", [])) >= 1
+    assert checked == len(SCHEMA) + 24 + len(raw.get("ligaments", []))  # all tables seen

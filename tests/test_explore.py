@@ -1,0 +1,134 @@
+"""The envelope run: directions, determinism across workers and backends, resume, refusal."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from envelope import explore
+from envelope.config import load_config
+from envelope.explore import RunError, RunSettings, directions, read_movements, run_envelope
+
+SMALL = RunSettings(directions=10, goal_distance_mm=60.0, duration_s=0.25)
+
+
+@pytest.fixture(scope="module")
+def default_config():
+    return load_config("configs/default.toml")
+
+
+def test_directions_are_unit_even_and_mirror_symmetric():
+    for n in (10, 11, 400):
+        d = directions(n)
+        assert d.shape == (n, 3)
+        assert np.allclose(np.linalg.norm(d, axis=1), 1.0, atol=1e-12)
+        assert np.array_equal(d[::-1] * [1, -1, 1], d)  # exact mirror pairs
+    d = directions(400)
+    # evenly spread: every octant holds 50 +/- 10 directions
+    octants = np.unique((d > 0) @ [1, 2, 4], return_counts=True)[1]
+    assert octants.min() >= 40 and octants.max() <= 60
+
+
+def _endpoints(rows):
+    return pd.DataFrame(rows).set_index("direction_id").sort_index()
+
+
+@pytest.fixture(scope="module")
+def serial_rows(default_config, tmp_path_factory):
+    return run_envelope(default_config, SMALL, tmp_path_factory.mktemp("serial"), workers=1)
+
+
+def test_two_workers_equal_one(default_config, serial_rows, tmp_path):
+    rows = run_envelope(default_config, SMALL, tmp_path, workers=2)
+    pd.testing.assert_frame_equal(_endpoints(rows), _endpoints(serial_rows))
+
+
+def test_mirrored_directions_give_mirrored_endpoints(serial_rows):
+    """Mirror pairs agree to 1 micrometre: left and right muscles round differently in the last
+    bits and the bang-bang LP can amplify that (measured: 1e-5 mm), far below anatomy."""
+    e = _endpoints(serial_rows)
+    n = len(e)
+    for i in range(n // 2):
+        a, b = e.loc[i], e.loc[n - 1 - i]
+        assert a["incisor_y_mm"] == pytest.approx(-b["incisor_y_mm"], abs=1e-3)
+        assert a["incisor_x_mm"] == pytest.approx(b["incisor_x_mm"], abs=1e-3)
+        assert a["incisor_z_mm"] == pytest.approx(b["incisor_z_mm"], abs=1e-3)
+
+
+def test_interrupted_run_resumes_without_recomputing(default_config, serial_rows, tmp_path,
+                                                     monkeypatch):
+    calls = []
+    real = explore.run_direction
+
+    def counting(*args):
+        calls.append(args[3])
+        return real(*args)
+
+    monkeypatch.setattr(explore, "run_direction", counting)
+
+    def interrupt(done, total, failed):
+        if done == 4:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_envelope(default_config, SMALL, tmp_path, workers=1, progress=interrupt)
+    first = set(calls)
+    assert len(read_movements(tmp_path)) == 4
+    calls.clear()
+    rows = run_envelope(default_config, SMALL, tmp_path, workers=1)
+    assert first.isdisjoint(calls) and len(calls) == SMALL.directions - 4
+    pd.testing.assert_frame_equal(_endpoints(rows), _endpoints(serial_rows))
+
+
+def test_torn_last_line_is_ignored(default_config, tmp_path):
+    run_envelope(default_config, RunSettings(4, 60.0, 0.05), tmp_path, workers=1)
+    with (tmp_path / explore.MOVEMENTS_FILE).open("a") as f:
+        f.write('{"direction_id": 9, "sta')
+    assert len(read_movements(tmp_path)) == 4
+
+
+def test_folder_with_another_run_is_refused(default_config, tmp_path):
+    run_envelope(default_config, RunSettings(4, 60.0, 0.05), tmp_path, workers=1)
+    before = (tmp_path / explore.MOVEMENTS_FILE).read_text()
+    with pytest.raises(RunError, match="another config or settings"):
+        run_envelope(default_config, RunSettings(4, 50.0, 0.05), tmp_path, workers=1)
+    assert (tmp_path / explore.MOVEMENTS_FILE).read_text() == before
+
+
+@pytest.mark.parametrize("settings, message", [
+    (RunSettings(0), "--directions"), (RunSettings(10, -1.0), "goal distance"),
+    (RunSettings(10, 60.0, 0.0), "--duration")])
+def test_bad_settings(default_config, tmp_path, settings, message):
+    with pytest.raises(RunError, match=message):
+        run_envelope(default_config, settings, tmp_path)
+
+
+def test_unknown_backend(default_config, tmp_path):
+    with pytest.raises(RunError, match="--backend"):
+        run_envelope(default_config, SMALL, tmp_path, backend="spark")
+
+
+def test_failed_movement_is_recorded_and_run_goes_on(default_config, tmp_path, monkeypatch):
+    real = explore.simulate
+
+    def flaky(jaw, goal, duration):
+        if goal[2] > 0.03:  # the upward directions fail
+            raise FloatingPointError("injected NaN")
+        return real(jaw, goal, duration)
+
+    monkeypatch.setattr(explore, "simulate", flaky)
+    rows = run_envelope(default_config, RunSettings(4, 60.0, 0.05), tmp_path, workers=1)
+    bad = [r for r in rows if not explore.is_valid(r)]
+    assert len(rows) == 4 and len(bad) >= 1
+    assert "injected NaN" in bad[0]["message"]
+
+
+def test_dask_backend_equals_local(default_config, serial_rows, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        rows = run_envelope(default_config, SMALL, tmp_path, backend="dask",
+                            scheduler=cluster.scheduler_address)
+    pd.testing.assert_frame_equal(_endpoints(rows), _endpoints(serial_rows))
+    assert json.loads((tmp_path / "run_key.json").read_text())["key"]

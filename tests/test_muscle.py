@@ -1,0 +1,147 @@
+"""Hill-type muscle curves and activation dynamics (envelope.model.muscle), checked by hand."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from envelope.model.muscle import (
+    activation_step,
+    active_force_length,
+    active_force_length_slope,
+    excitation_for,
+    force_velocity,
+    force_velocity_slope,
+    passive_force_length,
+    passive_force_length_slope,
+)
+
+HW = 0.5  # default raised-cosine half width
+K = 0.25  # Hill curvature
+ECC = 1.5  # eccentric plateau
+TAU_A, TAU_D = 0.01, 0.04
+EXACT = 1e-12  # closed-form values: only double rounding separates code and hand value
+
+
+@pytest.mark.parametrize("hw", [0.5, 0.3, 0.8])
+def test_active_force_length_values(hw):
+    assert active_force_length(1.0, hw) == pytest.approx(1.0, abs=EXACT)
+    # cos(pi/2) = 0 -> 0.5 at a quarter of the full width on either side
+    assert active_force_length(1.0 - hw / 2, hw) == pytest.approx(0.5, abs=EXACT)
+    assert active_force_length(1.0 + hw / 2, hw) == pytest.approx(0.5, abs=EXACT)
+    for lf in (1.0 - hw, 1.0 + hw, 1.0 - 1.5 * hw, 1.0 + 2 * hw, 0.0, 5.0):
+        assert active_force_length(lf, hw) == 0.0
+    # the curve never exceeds 1 and is never negative
+    for lf in np.linspace(0.0, 2.5, 251):
+        assert 0.0 <= active_force_length(lf, hw) <= 1.0
+
+
+@pytest.mark.parametrize("lf", [0.55, 0.7, 0.9, 1.0, 1.1, 1.3, 1.45, 0.3, 1.7])
+def test_active_force_length_slope_matches_finite_difference(lf):
+    h = 1e-6
+    fd = (active_force_length(lf + h, HW) - active_force_length(lf - h, HW)) / (2 * h)
+    # central difference error ~ h^2 f''' / 6 <= 1e-12 * pi^3/hw^3; rounding ~ 1e-16/h = 1e-10
+    assert active_force_length_slope(lf, HW) == pytest.approx(fd, abs=1e-8)
+
+
+def test_force_velocity_values():
+    assert force_velocity(0.0, K, ECC) == pytest.approx(1.0, abs=EXACT)
+    assert force_velocity(-1.0, K, ECC) == 0.0
+    assert force_velocity(-3.0, K, ECC) == 0.0
+    # Hill hyperbola by hand at vf = -0.5: (0.5) / (1 + 2) = 1/6
+    assert force_velocity(-0.5, K, ECC) == pytest.approx(0.5 / (1 + 0.5 / K), abs=EXACT)
+    # eccentric plateau: fV -> ECC as vf -> inf, error ~ d (ECC - 1) / vf with d = 0.1
+    assert force_velocity(1e6, K, ECC) == pytest.approx(ECC, abs=1e-6)
+    vs = np.linspace(-1.0, 50.0, 2001)
+    fv = np.array([force_velocity(v, K, ECC) for v in vs])
+    assert np.all(np.diff(fv) >= 0.0)  # monotone in velocity
+    assert np.all(fv < ECC)  # the plateau is approached from below
+
+
+@pytest.mark.parametrize("k,ecc", [(0.25, 1.5), (0.4, 1.8), (0.1, 1.2)])
+def test_force_velocity_slope_continuous_at_zero(k, ecc):
+    h = 1e-7
+    left = (force_velocity(0.0, k, ecc) - force_velocity(-h, k, ecc)) / h
+    right = (force_velocity(h, k, ecc) - force_velocity(0.0, k, ecc)) / h
+    # one-sided differences: error ~ h |f''| ~ 1e-7 * 2 (1 + 1/k)^2 / (ecc - 1) (< 2e-3 here)
+    assert left == pytest.approx(1.0 + 1.0 / k, rel=1e-4, abs=2e-3)
+    assert right == pytest.approx(left, rel=1e-4, abs=2e-3)
+    assert force_velocity_slope(0.0, k, ecc) == pytest.approx(1.0 + 1.0 / k, rel=EXACT)
+    assert force_velocity_slope(1e-12, k, ecc) == pytest.approx(1.0 + 1.0 / k, rel=1e-9)
+
+
+@pytest.mark.parametrize("vf", [-0.9, -0.5, -0.1, 0.05, 0.3, 2.0, 10.0])
+def test_force_velocity_slope_matches_finite_difference(vf):
+    h = 1e-6
+    fd = (force_velocity(vf + h, K, ECC) - force_velocity(vf - h, K, ECC)) / (2 * h)
+    # central difference: error ~ h^2 |f'''| (<1e-6 here) plus rounding 1e-10
+    assert force_velocity_slope(vf, K, ECC) == pytest.approx(fd, rel=1e-6, abs=1e-6)
+
+
+def test_passive_force_length():
+    l_opt, l_max, frac = 0.05, 0.07, 0.015
+    assert passive_force_length(0.03, l_opt, l_max, frac) == 0.0
+    assert passive_force_length(l_opt, l_opt, l_max, frac) == 0.0
+    assert passive_force_length(0.06, l_opt, l_max, frac) == pytest.approx(frac / 2, abs=EXACT)
+    assert passive_force_length(l_max, l_opt, l_max, frac) == pytest.approx(frac, abs=EXACT)
+    assert passive_force_length(0.2, l_opt, l_max, frac) == pytest.approx(frac, abs=EXACT)
+    assert passive_force_length_slope(0.06, l_opt, l_max, frac) == pytest.approx(
+        frac / (l_max - l_opt), rel=EXACT)
+    assert passive_force_length_slope(0.04, l_opt, l_max, frac) == 0.0
+    assert passive_force_length_slope(0.08, l_opt, l_max, frac) == 0.0
+
+
+@pytest.mark.parametrize("a0,u", [(0.0, 1.0), (0.2, 0.9), (1.0, 0.0), (0.8, 0.1), (0.3, 0.3)])
+def test_activation_step_is_the_exact_exponential(a0, u):
+    tau = TAU_A if u > a0 else TAU_D
+    for dt in (1e-4, 1e-3, 0.05):
+        analytic = u + (a0 - u) * math.exp(-dt / tau)
+        assert activation_step(a0, u, dt, TAU_A, TAU_D) == pytest.approx(analytic, abs=EXACT)
+    # exactness: 1000 steps of 0.1 ms equal the solution at 0.1 s (the error of a non-exact
+    # scheme would be ~dt/tau ~ 1e-2 relative; rounding accumulates to ~1e-13)
+    a = a0
+    for _ in range(1000):
+        a = activation_step(a, u, 1e-4, TAU_A, TAU_D)
+    assert a == pytest.approx(u + (a0 - u) * math.exp(-0.1 / tau), abs=1e-11)
+
+
+def test_activation_step_uses_the_right_time_constant():
+    dt = 0.01
+    rise = activation_step(0.0, 1.0, dt, TAU_A, TAU_D)
+    fall = activation_step(1.0, 0.0, dt, TAU_A, TAU_D)
+    assert rise == pytest.approx(1.0 - math.exp(-dt / TAU_A), abs=EXACT)
+    assert fall == pytest.approx(math.exp(-dt / TAU_D), abs=EXACT)
+    # with the constants swapped the results would differ by ~0.4: clearly distinguishable
+    assert abs(rise - (1.0 - math.exp(-dt / TAU_D))) > 0.1
+
+
+def test_activation_step_stays_in_unit_interval():
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        a, u = rng.uniform(0, 1, 2)
+        dt = 10 ** rng.uniform(-6, 0)
+        a1 = activation_step(a, u, dt, TAU_A, TAU_D)
+        assert 0.0 <= a1 <= 1.0
+        assert min(a, u) - 1e-15 <= a1 <= max(a, u) + 1e-15  # moves monotonically towards u
+
+
+def test_excitation_for_inverts_activation_step():
+    rng = np.random.default_rng(1)
+    for _ in range(500):
+        a_now, u = rng.uniform(0, 1, 2)
+        horizon = rng.uniform(0.002, 0.1)
+        a_target = activation_step(a_now, u, horizon, TAU_A, TAU_D)
+        u_back = excitation_for(a_now, a_target, horizon, TAU_A, TAU_D)
+        # inversion amplifies rounding by 1/(1 - exp(-h/tau)) <= ~25 for h >= 2 ms
+        assert u_back == pytest.approx(u, abs=1e-10)
+        assert activation_step(a_now, u_back, horizon, TAU_A, TAU_D) == pytest.approx(
+            a_target, abs=1e-12)
+
+
+def test_excitation_for_clips_unreachable_targets():
+    # 1 ms is far too short to go from 0 to 0.9 (max reachable 1 - e^-0.1 = 0.095)
+    assert excitation_for(0.0, 0.9, 0.001, TAU_A, TAU_D) == 1.0
+    assert excitation_for(1.0, 0.0, 0.001, TAU_A, TAU_D) == 0.0
+    assert excitation_for(0.4, 0.4, 0.05, TAU_A, TAU_D) == pytest.approx(0.4, abs=EXACT)
