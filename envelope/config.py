@@ -247,6 +247,7 @@ class _Checker:
             "fraction": "a number in [0, 1]", "vec3": "a list of 3 numbers",
             "mat3": "a 3x3 list of lists of numbers", "floats": "a list of numbers",
             "str": "a string", "strs": "a list of strings",
+            "tables": "an array of tables ([[muscles]] / [[ligaments]])",
         }[kind]
 
     def value(self, key: str, v: Any, kind: Any) -> Any:
@@ -309,7 +310,8 @@ def mm(v: tuple[float, ...]) -> tuple[float, ...]:
 def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
     """Validate a parsed config dict and build the parameter set."""
     c = _Checker(path)
-    c.keys("<top level>", raw, {**SCHEMA, "muscles": None, "ligaments": None})
+    c.keys("<top level>", raw, {**SCHEMA, "muscles": "tables", "ligaments": "tables"},
+           optional=("ligaments",))
     t = {name: c.table(name, raw[name], schema, OPTIONAL.get(name, ()))
          for name, schema in SCHEMA.items()}
     if not isinstance(raw["muscles"], list) or not raw["muscles"]:
@@ -343,6 +345,8 @@ def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
                               fmax, d["optimal_length_mm"] / 1000, d["max_length_mm"] / 1000,
                               d["tendon_ratio"], d["passive_fraction"]))
     ligs = []
+    if not isinstance(raw.get("ligaments", []), list):
+        c.fail("ligaments", "expected an array of tables [[ligaments]]")
     for k, g in enumerate(raw.get("ligaments", [])):
         where = f"ligaments[{k}]"
         d = c.table(where, g, LIGAMENT_SCHEMA)

@@ -217,3 +217,18 @@ def test_every_table_names_its_source(path):
             checked += 1
     assert len(raw["muscles"]) == 24 and len(raw.get("ligaments", [])) >= 1
     assert checked == len(SCHEMA) + 24 + len(raw.get("ligaments", []))  # all tables seen
+
+
+def test_missing_muscles_fails_and_ligaments_are_optional():
+    raw = _raw()
+    del raw["muscles"]
+    _fails(raw, "muscles")
+    raw = _raw()
+    del raw["ligaments"]
+    assert parse_config(raw, "x.toml").ligaments == ()
+
+
+def test_ligaments_of_wrong_type():
+    raw = _raw()
+    raw["ligaments"] = 5
+    _fails(raw, "ligaments")

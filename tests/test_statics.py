@@ -65,6 +65,7 @@ def test_openers_open_the_jaw(jaw, checked_run):
     assert d[2] < -10e-3
     # symmetric drive on a symmetric jaw: no lateral deviation beyond rounding (1 um)
     assert abs(d[1]) < 1e-6
+    assert samples[-1].angles[1] > 0.1  # elevation > 0 means opening (rigid.py convention)
 
 
 def _closers_run(jaw, checked_run):
@@ -115,3 +116,5 @@ def test_one_sided_lateral_pterygoid_moves_chin_to_other_side(jaw, checked_run, 
     assert sign * d[1] > 1e-3
     # the pull is forward: protrusion too
     assert d[0] > 1e-3
+    # azimuth > 0 turns the chin to the left (rigid.py): its sign follows the chin's y
+    assert np.sign(samples[-1].angles[0]) == sign

@@ -59,7 +59,7 @@ class Kernel(NamedTuple):
     muscle_constants: np.ndarray  # (6,) fL half width, v_max [l_f/s], k, f_ecc, tau_a, tau_d
     profile_point: np.ndarray  # (c, 3) body
     profile_rest: np.ndarray  # (c, 3) world
-    profile_knots: np.ndarray  # (c, K) m, padded with the last value
+    profile_knots: np.ndarray  # (c, K) m, zero-padded beyond profile_count
     profile_heights: np.ndarray  # (c, K) m
     profile_slopes: np.ndarray  # (c, K)
     profile_count: np.ndarray  # (c,) int, knots used
