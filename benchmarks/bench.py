@@ -50,7 +50,7 @@ def main(directions: int = 400) -> None:
         times = []
         for _ in range(5):
             t0 = time.perf_counter()
-            m = simulate(jaw, g, stop_early=False)
+            simulate(jaw, g, stop_early=False)
             times.append(time.perf_counter() - t0)
         med = statistics.median(times)
         print(f"0.5 s movement, {label}: median {med * 1000:.0f} ms "

@@ -7,7 +7,6 @@ problem and exit status 2; an interrupted run keeps what it finished and says ho
 from __future__ import annotations
 
 import argparse
-import logging
 import math
 import shutil
 import sys
@@ -20,11 +19,9 @@ import pandas as pd
 from . import export, report
 from .border import border_extents, border_table, run_border
 from .config import ConfigError, JawConfig, load_config
-from .explore import RunError, RunSettings, directions, is_valid, run_envelope, run_key
+from .explore import RunError, RunSettings, is_valid, run_envelope, run_key
 from .model.jaw import JawModel
 from .simulate import simulate
-
-log = logging.getLogger("envelope")
 
 
 class UsageError(ValueError):
@@ -207,7 +204,6 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    logging.basicConfig(level=logging.INFO, format="%(message)s")
     args = parser().parse_args(argv)
     try:
         args.func(args)

@@ -43,7 +43,6 @@ class Movement:
     goal: np.ndarray  # goal displacement from the rest incisor [m]
     rest_incisor: np.ndarray
     rest_condyles: np.ndarray  # (2, 3) left, right
-    rest_hyoid: np.ndarray | None
     time: np.ndarray  # (k,)
     incisor: np.ndarray  # (k, 3) absolute [m]
     condyles: np.ndarray  # (k, 2, 3)
@@ -212,7 +211,7 @@ class _Recorder:
         return Movement(
             muscle_names=list(jaw.muscle_names), ligament_names=list(jaw.ligament_names),
             goal=np.asarray(goal, float), rest_incisor=rest.incisor,
-            rest_condyles=np.array([rest.condyle_left, rest.condyle_right]), rest_hyoid=None,
+            rest_condyles=np.array([rest.condyle_left, rest.condyle_right]),
             time=self.time[s].copy(), incisor=self.incisor[s].copy(),
             condyles=self.condyles[s].copy(), angles=self.angles[s].copy(),
             activation=self.activation[s].copy(), excitation=self.excitation[s].copy(),
