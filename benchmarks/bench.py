@@ -17,7 +17,7 @@ import numpy as np
 
 from envelope.config import load_config
 from envelope.explore import RunSettings, run_envelope
-from envelope.model.dynamics import evaluate, step
+from envelope.model.dynamics import advance, evaluate
 from envelope.model.jaw import JawModel, Outputs
 from envelope.model.rigid import quat_to_matrix
 from envelope.simulate import simulate
@@ -37,12 +37,15 @@ def main(directions: int = 400) -> None:
     s = jaw.rest_state()
     out = Outputs(jaw.n_muscles, len(jaw.ligament_names))
     R = quat_to_matrix(s.q)
-    rhs = per_call(lambda: evaluate(jaw.kernel, s.p, R, s.v, s.w, s.a, *out.args()), 20000)
-    st = per_call(lambda: step(jaw.kernel, s.p.copy(), s.q.copy(), s.v.copy(), s.w.copy(),
-                               s.a.copy(), jaw.tone, 1e-4, *out.args()), 20000)
-    print(f"right-hand side (24 muscles, 5 contacts, 4 walls, {len(jaw.ligament_names)} "
-          f"ligaments): {rhs * 1e6:.1f} us per evaluation")
-    print(f"linearly implicit step: {st * 1e6:.1f} us per step (0.1 ms step)")
+    n = 20000
+    call = per_call(lambda: evaluate(jaw.kernel, s.p, R, s.v, s.w, s.a, *out.args()), 2000)
+    st = per_call(lambda: advance(jaw.kernel, s.p.copy(), s.q.copy(), s.v.copy(), s.w.copy(),
+                                  s.a.copy(), jaw.tone, 1e-4, n, False, *out.args()), 3) / n
+    print(f"right-hand side called from Python (24 muscles, 5 contacts, 4 walls, "
+          f"{len(jaw.ligament_names)} ligaments): {call * 1e6:.1f} us per call, most of it "
+          "dispatch")
+    print(f"linearly implicit step inside the compiled loop (evaluation + solve): "
+          f"{st * 1e6:.2f} us per 0.1 ms step")
     for label, goal in (("feasible (-4, 7, -16) mm", (-4, 7, -16)), ("opening", (0, 0, -60)),
                         ("laterodeviation", (0, 60, 0))):
         g = np.array(goal, float) / 1000

@@ -82,7 +82,8 @@ SCHEMA: dict[str, dict[str, Any]] = {
     "simulation": {"time_step_s": "pos", "duration_s": "pos", "gravity_m_per_s2": "nonneg",
                    "settle_time_s": "nonneg", "reach_tolerance_mm": "pos",
                    "still_speed_mm_per_s": "pos", "still_window_s": "pos",
-                   "still_distance_mm": "pos", "source": "str"},
+                   "still_distance_mm": "pos", "divergence_displacement_mm": "pos",
+                   "divergence_penetration_mm": "pos", "source": "str"},
 }
 MUSCLE_SCHEMA: dict[str, Any] = {
     "name": "str", "origin_body": "str", "origin_mm": "vec3", "insertion_mm": "vec3",
@@ -167,6 +168,8 @@ class Simulation:
     still_speed_m_per_s: float
     still_window_s: float
     still_distance_m: float
+    divergence_displacement_m: float  # incisor this far from rest: the movement diverged
+    divergence_penetration_m: float  # a contact this deep: the movement diverged
 
 
 @dataclass(frozen=True)
@@ -403,7 +406,9 @@ def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
         simulation=Simulation(sim["time_step_s"], sim["duration_s"], sim["gravity_m_per_s2"],
                               sim["settle_time_s"], sim["reach_tolerance_mm"] / 1000,
                               sim["still_speed_mm_per_s"] / 1000, sim["still_window_s"],
-                              sim["still_distance_mm"] / 1000),
+                              sim["still_distance_mm"] / 1000,
+                              sim["divergence_displacement_mm"] / 1000,
+                              sim["divergence_penetration_mm"] / 1000),
     )
 
 

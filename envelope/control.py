@@ -38,8 +38,7 @@ from numba import njit
 from scipy.optimize import linprog
 
 from .config import Controller, LPForm, Objective
-from .model.dynamics import evaluate
-from .model.muscle import active_force_length, excitation_for, force_velocity
+from .model.muscle import excitation_for
 from .model.rigid import quat_to_matrix
 
 
@@ -49,42 +48,22 @@ class LPFailure(RuntimeError):
 
 @njit(cache=True)
 def control_problem(kernel, p, q, v, w, a, incisor_body, goal, horizon, objective_code,
-                    weights, moment_scale, velocity_feedback, F6, K6, D6, muscle_force,
-                    muscle_active, muscle_passive, muscle_length, profile_force, wall_force,
-                    ligament_force, gap):
-    """Build the control LP at the present state.
+                    weights, moment_scale, velocity_feedback, F6, muscle_wrench, muscle_gain):
+    """Build the control LP at the present state from what :func:`evaluate` left at it
+    (``F6``, ``muscle_wrench``, ``muscle_gain``).
 
     Returns ``(cols, fixed, W, a_lo, a_hi)``: the wrench per unit decision ``cols`` (6, n), the
-    decision-free resultant ``fixed`` (6), the objective vector ``W`` (6) and the reachable
-    activation bounds. ``objective_code`` 0 = paper, 1 = incisor_acceleration.
+    decision-free resultant ``fixed`` (6, every muscle at its lower bound), the objective
+    vector ``W`` (6) and the reachable activation bounds. ``objective_code`` 0 = paper,
+    1 = incisor_acceleration.
     """
-    n = a.shape[0]
     tau_a, tau_d = kernel.muscle_constants[4], kernel.muscle_constants[5]
     a_lo = a * math.exp(-horizon / tau_d)
     a_hi = 1.0 - (1.0 - a) * math.exp(-horizon / tau_a)
+    # muscle force is linear in activation at the present length and velocity
+    cols = (muscle_wrench * (muscle_gain * (a_hi - a_lo))[:, None]).T.copy()
+    fixed = F6 - muscle_wrench.T @ (muscle_gain * (a - a_lo))
     R = quat_to_matrix(q)
-    evaluate(kernel, p, R, v, w, a_lo, F6, K6, D6, muscle_force, muscle_active, muscle_passive,
-             muscle_length, profile_force, wall_force, ligament_force, gap)
-    fixed = F6.copy()
-    hw, vmax, curv, fecc = (kernel.muscle_constants[0], kernel.muscle_constants[1],
-                            kernel.muscle_constants[2], kernel.muscle_constants[3])
-    cols = np.zeros((6, n))
-    for i in range(n):
-        r = R @ kernel.muscle_insertion[i]
-        x = p + r
-        d = kernel.muscle_origin[i] - x
-        length = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
-        e = d / length
-        u = v + np.cross(w, r)
-        ldot = -np.dot(e, u)
-        lopt = kernel.muscle_optimal_length[i]
-        tr = kernel.muscle_tendon_ratio[i]
-        fibre = (1.0 - tr) * lopt
-        gain = (kernel.muscle_max_force[i] * active_force_length((length - tr * lopt) / fibre, hw)
-                * force_velocity(ldot / (fibre * vmax), curv, fecc) * (a_hi[i] - a_lo[i]))
-        m = np.cross(r, e)
-        cols[0, i], cols[1, i], cols[2, i] = gain * e[0], gain * e[1], gain * e[2]
-        cols[3, i], cols[4, i], cols[5, i] = gain * m[0], gain * m[1], gain * m[2]
     r_inc = R @ incisor_body
     c = p + r_inc
     cdot = v + np.cross(w, r_inc)

@@ -19,12 +19,7 @@ import numpy as np
 from . import control
 from .model.jaw import CONTACT_NAMES, WALL_NAMES, JawModel, Outputs, State
 from .model.rigid import orientation_angles, quat_to_matrix
-from .model.dynamics import evaluate, step
-
-#: an incisor farther than this from rest, or a contact deeper than this, means divergence [m]
-DIVERGED_DISPLACEMENT_M = 0.15
-DIVERGED_PENETRATION_M = 0.005
-
+from .model.dynamics import advance, evaluate
 
 class Status(str, Enum):
     REACHED = "reached"
@@ -107,17 +102,18 @@ def simulate(jaw: JawModel, goal_m: np.ndarray, duration_s: float | None = None,
     n_ctrl = int(math.ceil(duration / ctl.control_interval_s - 1e-9))
     window = int(round(sim.still_window_s / ctl.control_interval_s))
     out = Outputs(n, len(jaw.ligament_names))
-    work = Outputs(n, len(jaw.ligament_names))
     weights = np.array(ctl.weights)
     code = control.OBJECTIVE_CODES[ctl.objective]
     tau_a, tau_d = k.muscle_constants[4], k.muscle_constants[5]
     rec = _Recorder(n_ctrl + 1, n, len(jaw.ligament_names))
     status, message = Status.NOT_SETTLED, f"still moving after {duration:g} s"
     for i in range(n_ctrl + 1):
+        # one evaluation per control instant serves the LP, the record and the first step
+        evaluate(k, state.p, quat_to_matrix(state.q), state.v, state.w, state.a, *out.args())
         cols, fixed, W, a_lo, a_hi = control.control_problem(
             k, state.p, state.q, state.v, state.w, state.a, jaw.incisor_body, goal_abs,
             ctl.horizon_s, code, weights, ctl.moment_length_scale_m, ctl.velocity_feedback_s,
-            *work.args())
+            out.F6, out.muscle_wrench, out.muscle_gain)
         try:
             A = control.choose(ctl, cols, fixed, W)
         except control.LPFailure as exc:
@@ -125,17 +121,15 @@ def simulate(jaw: JawModel, goal_m: np.ndarray, duration_s: float | None = None,
             status, message = Status.LP_FAILED, f"t = {state.t:.4f} s: {exc}"
             break
         u = control.excitations(state.a, a_lo, a_hi, A, ctl.horizon_s, tau_a, tau_d)
-        # outputs at this instant: forces at the present state, before the step
-        R = quat_to_matrix(state.q)
-        evaluate(k, state.p, R, state.v, state.w, state.a, *out.args())
         rec.record(jaw, state, out, u, A > 0.5)
         c = rec.incisor[rec.k - 1]
-        if not (np.all(np.isfinite(c)) and np.linalg.norm(c - rest.incisor)
-                < DIVERGED_DISPLACEMENT_M and rec.penetration[rec.k - 1] < DIVERGED_PENETRATION_M):
+        if not (np.all(np.isfinite(c))
+                and np.linalg.norm(c - rest.incisor) < sim.divergence_displacement_m
+                and rec.penetration[rec.k - 1] < sim.divergence_penetration_m):
             status, message = Status.DIVERGED, (
                 f"t = {state.t:.4f} s: state not finite, incisor beyond "
-                f"{DIVERGED_DISPLACEMENT_M * 1000:g} mm or a contact deeper than "
-                f"{DIVERGED_PENETRATION_M * 1000:g} mm")
+                f"{sim.divergence_displacement_m * 1000:g} mm or a contact deeper than "
+                f"{sim.divergence_penetration_m * 1000:g} mm")
             break
         if stop_early and i > 0:
             speed = np.linalg.norm(c - rec.incisor[rec.k - 2]) / ctl.control_interval_s
@@ -143,23 +137,19 @@ def simulate(jaw: JawModel, goal_m: np.ndarray, duration_s: float | None = None,
                     and speed <= sim.still_speed_m_per_s):
                 status, message = Status.REACHED, "within the reach tolerance and at rest"
                 break
-            if i >= window and np.max(np.linalg.norm(
-                    rec.incisor[rec.k - 1 - window:rec.k] - c, axis=1)) <= sim.still_distance_m:
+            if rec.still(window, sim.still_distance_m):
                 status, message = Status.STOPPED, (
                     f"still (within {sim.still_distance_m * 1000:g} mm over "
                     f"{sim.still_window_s:g} s) short of the goal")
                 break
         if i == n_ctrl:
             break
-        for _ in range(nsub):
-            step(k, state.p, state.q, state.v, state.w, state.a, u, dt, *out.args())
+        advance(k, state.p, state.q, state.v, state.w, state.a, u, dt, nsub, True, *out.args())
         state.t += ctl.control_interval_s
     if status is Status.NOT_SETTLED:
-        final = rec.incisor[rec.k - 1]
-        if np.linalg.norm(final - goal_abs) <= sim.reach_tolerance_m:
+        if np.linalg.norm(rec.incisor[rec.k - 1] - goal_abs) <= sim.reach_tolerance_m:
             status, message = Status.REACHED, "within the reach tolerance at the end"
-        elif rec.k > window and np.max(np.linalg.norm(
-                rec.incisor[rec.k - 1 - window:rec.k] - final, axis=1)) <= sim.still_distance_m:
+        elif rec.still(window, sim.still_distance_m):
             status, message = Status.STOPPED, "still at the end, short of the goal"
     return rec.movement(jaw, goal_m, rest, status, message)
 
@@ -205,6 +195,14 @@ class _Recorder:
         self.ligament[i] = out.ligament_force
         self.penetration[i] = max(0.0, -float(np.min(out.gap)))
         self.k += 1
+
+    def still(self, window: int, distance_m: float) -> bool:
+        """Whether the incisor stayed within ``distance_m`` of its latest position over the
+        last ``window`` samples."""
+        if self.k <= window:
+            return False
+        last = self.incisor[self.k - 1 - window:self.k]
+        return bool(np.max(np.linalg.norm(last - last[-1], axis=1)) <= distance_m)
 
     def movement(self, jaw: JawModel, goal, rest, status: Status, message: str) -> Movement:
         s = slice(0, self.k)

@@ -245,10 +245,14 @@ def simulation_table() -> dict:
         "still_speed_mm_per_s": 2.0,
         "still_window_s": 0.1,
         "still_distance_mm": 0.1,
+        "divergence_displacement_mm": 150.0,
+        "divergence_penetration_mm": 5.0,
         "source": (
             "step 0.1 ms: convergence study in tests/test_integrator.py and docs/model.md; "
             "0.5 s movements and reach/still criteria: method.md sections 4 and 6 and issue 3 "
-            "(still = incisor within 0.1 mm over the last 0.1 s); gravity: standard value."
+            "(still = incisor within 0.1 mm over the last 0.1 s); gravity: standard value. Divergence "
+            "guards: an incisor 150 mm from rest (three times the widest human opening) or a "
+            "contact 5 mm deep (25 times the stated 0.2 mm sinking) means the numbers blew up."
         ),
     }
 

@@ -79,29 +79,45 @@ class Kernel(NamedTuple):
 
 
 @njit(cache=True)
-def _accumulate(point_rel, direction, magnitude, dmag_dpos, dmag_dvel, F6, K6, D6):
-    """Add a force ``magnitude * direction`` acting at ``point_rel`` (relative to the centre of
-    mass) to the wrench ``F6``, and its rank-one stiffness/damping along the generalised
-    direction g = (n, r x n) to ``K6``/``D6`` (dmag_* are derivatives of the magnitude with
-    respect to the point's displacement/velocity along ``direction``)."""
-    g = np.empty(6)
-    g[0], g[1], g[2] = direction[0], direction[1], direction[2]
-    g[3] = point_rel[1] * direction[2] - point_rel[2] * direction[1]
-    g[4] = point_rel[2] * direction[0] - point_rel[0] * direction[2]
-    g[5] = point_rel[0] * direction[1] - point_rel[1] * direction[0]
+def _point(R, p, v, w, x_body, r, u):
+    """Fill ``r`` (the body point relative to the centre of mass, skull frame) and ``u`` (its
+    velocity); return its world position's components as a tuple."""
+    for k in range(3):
+        r[k] = R[k, 0] * x_body[0] + R[k, 1] * x_body[1] + R[k, 2] * x_body[2]
+    u[0] = v[0] + w[1] * r[2] - w[2] * r[1]
+    u[1] = v[1] + w[2] * r[0] - w[0] * r[2]
+    u[2] = v[2] + w[0] * r[1] - w[1] * r[0]
+    return p[0] + r[0], p[1] + r[1], p[2] + r[2]
+
+
+@njit(cache=True)
+def _accumulate(r, n, magnitude, dmag_dpos, dmag_dvel, F6, K6, D6, g):
+    """Add a force ``magnitude * n`` acting at ``r`` (relative to the centre of mass) to the
+    wrench ``F6``, and its rank-one stiffness/damping along the generalised direction
+    g = (n, r x n) to ``K6``/``D6`` (dmag_* are derivatives of the magnitude with respect to the
+    point's displacement/velocity along ``n``). ``g`` receives the generalised direction."""
+    g[0], g[1], g[2] = n[0], n[1], n[2]
+    g[3] = r[1] * n[2] - r[2] * n[1]
+    g[4] = r[2] * n[0] - r[0] * n[2]
+    g[5] = r[0] * n[1] - r[1] * n[0]
     for i in range(6):
         F6[i] += magnitude * g[i]
-        for j in range(6):
-            K6[i, j] += dmag_dpos * g[i] * g[j]
-            D6[i, j] += dmag_dvel * g[i] * g[j]
+        if dmag_dpos != 0.0 or dmag_dvel != 0.0:
+            for j in range(6):
+                gg = g[i] * g[j]
+                K6[i, j] += dmag_dpos * gg
+                D6[i, j] += dmag_dvel * gg
 
 
 @njit(cache=True)
 def evaluate(kernel, p, R, v, w, a, F6, K6, D6, muscle_force, muscle_active,
-             muscle_passive, muscle_length, profile_force, wall_force, ligament_force, gap_out):
-    """Fill the wrench about the centre of mass ``F6`` [N, N m] (gravity, gyroscopic term
-    excluded), its stiffness ``K6`` and damping ``D6``, the force of every element [N] and the
-    gaps of the contacts then the walls [m] (negative = overlap)."""
+             muscle_passive, muscle_length, muscle_wrench, muscle_gain, profile_force,
+             wall_force, ligament_force, gap_out):
+    """Fill the wrench about the centre of mass ``F6`` [N, N m] (gravity included, gyroscopic
+    term excluded), its stiffness ``K6`` and damping ``D6``, the force of every element [N],
+    each muscle's unit wrench ``muscle_wrench`` (n, 6) and active force per unit activation
+    ``muscle_gain`` [N] at its present length and velocity, and the gaps of the contacts then
+    the walls [m] (negative = overlap)."""
     F6[:] = 0.0
     K6[:, :] = 0.0
     D6[:, :] = 0.0
@@ -111,16 +127,18 @@ def evaluate(kernel, p, R, v, w, a, F6, K6, D6, muscle_force, muscle_active,
     r = np.empty(3)
     u = np.empty(3)
     e = np.empty(3)
+    g = np.empty(6)
     for i in range(kernel.muscle_origin.shape[0]):
-        r[:] = R @ kernel.muscle_insertion[i]
-        u[0] = v[0] + w[1] * r[2] - w[2] * r[1]
-        u[1] = v[1] + w[2] * r[0] - w[0] * r[2]
-        u[2] = v[2] + w[0] * r[1] - w[1] * r[0]
-        d = kernel.muscle_origin[i] - (p + r)
-        length = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
-        e[:] = d / length
+        x0, x1, x2 = _point(R, p, v, w, kernel.muscle_insertion[i], r, u)
+        e[0] = kernel.muscle_origin[i, 0] - x0
+        e[1] = kernel.muscle_origin[i, 1] - x1
+        e[2] = kernel.muscle_origin[i, 2] - x2
+        length = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
+        e /= length
         ldot = -(e[0] * u[0] + e[1] * u[1] + e[2] * u[2])
         lopt = kernel.muscle_optimal_length[i]
+        lmax = kernel.muscle_max_length[i]
+        frac = kernel.muscle_passive_fraction[i]
         tr = kernel.muscle_tendon_ratio[i]
         fibre = (1.0 - tr) * lopt
         lf = (length - tr * lopt) / fibre
@@ -128,68 +146,63 @@ def evaluate(kernel, p, R, v, w, a, F6, K6, D6, muscle_force, muscle_active,
         fmax = kernel.muscle_max_force[i]
         fl = active_force_length(lf, hw)
         fv = force_velocity(vf, curv, fecc)
-        fp = passive_force_length(length, lopt, kernel.muscle_max_length[i],
-                                  kernel.muscle_passive_fraction[i])
-        active = fmax * a[i] * fl * fv
-        passive = fmax * fp
+        gain = fmax * fl * fv
+        active = a[i] * gain
+        passive = fmax * passive_force_length(length, lopt, lmax, frac)
         df_dl = fmax * (a[i] * active_force_length_slope(lf, hw) * fv / fibre
-                        + passive_force_length_slope(length, lopt, kernel.muscle_max_length[i],
-                                                     kernel.muscle_passive_fraction[i]))
+                        + passive_force_length_slope(length, lopt, lmax, frac))
         df_dldot = fmax * a[i] * fl * force_velocity_slope(vf, curv, fecc) / (fibre * vmax)
         # moving the insertion along e shortens the muscle: d(length) = -d(x . e)
-        _accumulate(r, e, active + passive, -max(df_dl, 0.0), -df_dldot, F6, K6, D6)
+        _accumulate(r, e, active + passive, -max(df_dl, 0.0), -df_dldot, F6, K6, D6, g)
+        muscle_wrench[i, :] = g
+        muscle_gain[i] = gain
         muscle_force[i] = active + passive
         muscle_active[i] = active
         muscle_passive[i] = passive
         muscle_length[i] = length
-    nvec = np.empty(3)
-    for c in range(kernel.profile_point.shape[0]):
-        r[:] = R @ kernel.profile_point[c]
-        u[0] = v[0] + w[1] * r[2] - w[2] * r[1]
-        u[1] = v[1] + w[2] * r[0] - w[0] * r[2]
-        u[2] = v[2] + w[0] * r[1] - w[1] * r[0]
-        rel = p + r - kernel.profile_rest[c]
+    n_profiles = kernel.profile_point.shape[0]
+    for c in range(n_profiles):
+        x0, x1, x2 = _point(R, p, v, w, kernel.profile_point[c], r, u)
         k = kernel.profile_count[c]
-        gap, nx, nz = profile_gap(rel[0], rel[2], kernel.profile_knots[c, :k],
-                                  kernel.profile_heights[c, :k], kernel.profile_slopes[c, :k])
-        nvec[0], nvec[1], nvec[2] = nx, 0.0, nz
-        gap_rate = nx * u[0] + nz * u[2]
-        f = penalty_force(gap, gap_rate, kernel.profile_stiffness[c], kernel.profile_damping[c])
+        gap, nx, nz = profile_gap(x0 - kernel.profile_rest[c, 0], x2 - kernel.profile_rest[c, 2],
+                                  kernel.profile_knots[c, :k], kernel.profile_heights[c, :k],
+                                  kernel.profile_slopes[c, :k])
+        e[0], e[1], e[2] = nx, 0.0, nz
+        f = penalty_force(gap, nx * u[0] + nz * u[2], kernel.profile_stiffness[c],
+                          kernel.profile_damping[c])
         profile_force[c] = f
         gap_out[c] = gap
         if f > 0.0:
-            _accumulate(r, nvec, f, -kernel.profile_stiffness[c], -kernel.profile_damping[c],
-                        F6, K6, D6)
+            _accumulate(r, e, f, -kernel.profile_stiffness[c], -kernel.profile_damping[c],
+                        F6, K6, D6, g)
     for c in range(kernel.wall_point.shape[0]):
-        r[:] = R @ kernel.wall_point[c]
-        u[0] = v[0] + w[1] * r[2] - w[2] * r[1]
-        u[1] = v[1] + w[2] * r[0] - w[0] * r[2]
-        u[2] = v[2] + w[0] * r[1] - w[1] * r[0]
-        nvec[:] = kernel.wall_normal[c]
-        gap = np.dot(nvec, p + r - kernel.wall_origin[c])
-        f = penalty_force(gap, np.dot(nvec, u), kernel.wall_stiffness[c], kernel.wall_damping[c])
+        x0, x1, x2 = _point(R, p, v, w, kernel.wall_point[c], r, u)
+        nrm = kernel.wall_normal[c]
+        o = kernel.wall_origin[c]
+        gap = nrm[0] * (x0 - o[0]) + nrm[1] * (x1 - o[1]) + nrm[2] * (x2 - o[2])
+        f = penalty_force(gap, nrm[0] * u[0] + nrm[1] * u[1] + nrm[2] * u[2],
+                          kernel.wall_stiffness[c], kernel.wall_damping[c])
         wall_force[c] = f
-        gap_out[kernel.profile_point.shape[0] + c] = gap
+        gap_out[n_profiles + c] = gap
         if f > 0.0:
-            _accumulate(r, nvec, f, -kernel.wall_stiffness[c], -kernel.wall_damping[c],
-                        F6, K6, D6)
+            _accumulate(r, nrm, f, -kernel.wall_stiffness[c], -kernel.wall_damping[c],
+                        F6, K6, D6, g)
     for i in range(kernel.ligament_skull.shape[0]):
-        r[:] = R @ kernel.ligament_mandible[i]
-        u[0] = v[0] + w[1] * r[2] - w[2] * r[1]
-        u[1] = v[1] + w[2] * r[0] - w[0] * r[2]
-        u[2] = v[2] + w[0] * r[1] - w[1] * r[0]
-        d = kernel.ligament_skull[i] - (p + r)
-        length = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
-        e[:] = d / length
+        x0, x1, x2 = _point(R, p, v, w, kernel.ligament_mandible[i], r, u)
+        e[0] = kernel.ligament_skull[i, 0] - x0
+        e[1] = kernel.ligament_skull[i, 1] - x1
+        e[2] = kernel.ligament_skull[i, 2] - x2
+        length = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
+        e /= length
         f, df = blankevoort_force(length, kernel.ligament_slack[i],
                                   kernel.ligament_toe_strain[i], kernel.ligament_stiffness[i])
         damping = 0.0
         if f > 0.0:
             damping = kernel.ligament_damping[i]
-            f = max(0.0, f - damping * np.dot(e, u))
+            f = max(0.0, f - damping * (e[0] * u[0] + e[1] * u[1] + e[2] * u[2]))
         ligament_force[i] = f
         if f > 0.0:
-            _accumulate(r, e, f, -df, -damping, F6, K6, D6)
+            _accumulate(r, e, f, -df, -damping, F6, K6, D6, g)
 
 
 @njit(cache=True)
@@ -221,32 +234,51 @@ def _solve_spd6(A, b):
 
 
 @njit(cache=True)
-def step(kernel, p, q, v, w, a, excitation, dt, F6, K6, D6, muscle_force, muscle_active,
-         muscle_passive, muscle_length, profile_force, wall_force, ligament_force, gap):
-    """Advance the state in place by one linearly implicit step of ``dt`` [s] with the given
-    excitations held; the force outputs hold the values at the start of the step."""
+def integrate(kernel, p, q, v, w, a, excitation, dt, F6, K6, D6):
+    """Advance the state in place by one linearly implicit step of ``dt`` [s] from the wrench,
+    stiffness and damping that :func:`evaluate` left in ``F6``, ``K6``, ``D6`` at this state
+    (``F6`` is modified), with the given excitations held."""
     R = quat_to_matrix(q)
-    evaluate(kernel, p, R, v, w, a, F6, K6, D6, muscle_force, muscle_active, muscle_passive,
-             muscle_length, profile_force, wall_force, ligament_force, gap)
     inertia = R @ kernel.inertia_body @ R.T
     Iw = inertia @ w
     F6[3] -= w[1] * Iw[2] - w[2] * Iw[1]
     F6[4] -= w[2] * Iw[0] - w[0] * Iw[2]
     F6[5] -= w[0] * Iw[1] - w[1] * Iw[0]
-    A = -dt * D6 - dt * dt * K6
+    A = np.empty((6, 6))
+    rhs = np.empty(6)
+    for i in range(6):
+        kv = 0.0
+        for j in range(6):
+            A[i, j] = -dt * D6[i, j] - dt * dt * K6[i, j]
+            kv += K6[i, j] * (v[j] if j < 3 else w[j - 3])
+        rhs[i] = dt * (F6[i] + dt * kv)
     for i in range(3):
         A[i, i] += kernel.mass
         for j in range(3):
             A[3 + i, 3 + j] += inertia[i, j]
-    V = np.empty(6)
-    V[:3] = v
-    V[3:] = w
-    rhs = dt * (F6 + dt * (K6 @ V))
     dV = _solve_spd6(A, rhs)
-    v += dV[:3]
-    w += dV[3:]
-    p += dt * v
+    for k in range(3):
+        v[k] += dV[k]
+        w[k] += dV[3 + k]
+        p[k] += dt * v[k]
     q[:] = quat_integrate(q, w, dt)
     tau_a, tau_d = kernel.muscle_constants[4], kernel.muscle_constants[5]
     for i in range(a.shape[0]):
         a[i] = activation_step(a[i], excitation[i], dt, tau_a, tau_d)
+
+
+@njit(cache=True)
+def advance(kernel, p, q, v, w, a, excitation, dt, n_steps, evaluated, F6, K6, D6,
+            muscle_force, muscle_active, muscle_passive, muscle_length, muscle_wrench,
+            muscle_gain, profile_force, wall_force, ligament_force, gap):
+    """``n_steps`` steps of ``dt`` [s] (:func:`evaluate` then :func:`integrate` each), the
+    excitations held. With ``evaluated`` the outputs already hold the evaluation at the present
+    state and the first evaluation is skipped. Afterwards the force outputs hold the values at
+    the start of the last step. One compiled loop: calling the kernels from Python costs more
+    than evaluating them."""
+    for k in range(n_steps):
+        if k > 0 or not evaluated:
+            evaluate(kernel, p, quat_to_matrix(q), v, w, a, F6, K6, D6, muscle_force,
+                     muscle_active, muscle_passive, muscle_length, muscle_wrench, muscle_gain,
+                     profile_force, wall_force, ligament_force, gap)
+        integrate(kernel, p, q, v, w, a, excitation, dt, F6, K6, D6)

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..config import JawConfig
-from .dynamics import Kernel, evaluate, step
+from .dynamics import Kernel, advance, evaluate
 from .rigid import orientation_angles, quat_to_matrix
 
 CONTACT_NAMES = ("condyle_left", "condyle_right", "incisor", "molar_left", "molar_right")
@@ -52,6 +52,8 @@ class Outputs:
     muscle_active: np.ndarray = field(init=False)
     muscle_passive: np.ndarray = field(init=False)
     muscle_length: np.ndarray = field(init=False)
+    muscle_wrench: np.ndarray = field(init=False)  # (n, 6) unit wrench about the CoM
+    muscle_gain: np.ndarray = field(init=False)  # (n,) active force per unit activation [N]
     contact_force: np.ndarray = field(init=False)
     wall_force: np.ndarray = field(init=False)
     ligament_force: np.ndarray = field(init=False)
@@ -65,6 +67,8 @@ class Outputs:
         self.muscle_active = np.zeros(self.n_muscles)
         self.muscle_passive = np.zeros(self.n_muscles)
         self.muscle_length = np.zeros(self.n_muscles)
+        self.muscle_wrench = np.zeros((self.n_muscles, 6))
+        self.muscle_gain = np.zeros(self.n_muscles)
         self.contact_force = np.zeros(len(CONTACT_NAMES))
         self.wall_force = np.zeros(len(WALL_NAMES))
         self.ligament_force = np.zeros(self.n_ligaments)
@@ -72,7 +76,8 @@ class Outputs:
 
     def args(self) -> tuple:
         return (self.F6, self.K6, self.D6, self.muscle_force, self.muscle_active,
-                self.muscle_passive, self.muscle_length, self.contact_force, self.wall_force,
+                self.muscle_passive, self.muscle_length, self.muscle_wrench, self.muscle_gain,
+                self.contact_force, self.wall_force,
                 self.ligament_force, self.gap)
 
 
@@ -210,8 +215,8 @@ class JawModel:
         out = outputs or Outputs(self.n_muscles, len(self.ligament_names))
         u = np.clip(np.asarray(excitation, dtype=float), 0.0, 1.0)
         n = int(round(duration_s / dt))
-        for _ in range(n):
-            step(self.kernel, state.p, state.q, state.v, state.w, state.a, u, dt, *out.args())
+        advance(self.kernel, state.p, state.q, state.v, state.w, state.a, u, dt, n, False,
+                *out.args())
         state.t += n * dt
         return out
 
