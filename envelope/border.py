@@ -38,7 +38,7 @@ def run_border(jaw: JawModel, distance_mm: float = 60.0) -> dict[str, Movement]:
             for name, u in BORDER_DIRECTIONS.items()}
 
 
-def border_table(jaw: JawModel, movements: dict[str, Movement]) -> pd.DataFrame:
+def border_table(movements: dict[str, Movement]) -> pd.DataFrame:
     """``border.csv``: one row per movement, the end state and every muscle's share."""
     rows = []
     for name, m in movements.items():

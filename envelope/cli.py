@@ -53,7 +53,7 @@ def cmd_check(args) -> None:
           f"controller: {cfg.controller.objective.value}, {cfg.controller.lp.value}")
 
 
-def write_movement(jaw: JawModel, m, out: Path, cfg: JawConfig) -> dict:
+def write_movement(m, out: Path, cfg: JawConfig) -> dict:
     """The outputs of one movement in ``out``: trajectory.csv, summary.json, figures."""
     out.mkdir(parents=True, exist_ok=True)
     export.write_csv(out / "trajectory.csv", export.trajectory_frame(m))
@@ -71,29 +71,31 @@ def cmd_simulate(args) -> None:
     cfg = load_config(args.config)
     jaw = JawModel(cfg)
     m = simulate(jaw, goal / 1000.0, duration)
-    summ = write_movement(jaw, m, Path(args.out), cfg)
+    summ = write_movement(m, Path(args.out), cfg)
     d = summ["final_displacement_mm"]
     print(f"{summ['status']}: incisor at ({d[0]:.2f}, {d[1]:.2f}, {d[2]:.2f}) mm, "
           f"{summ['distance_to_goal_mm']:.2f} mm from the goal; outputs in {args.out}")
 
 
-def run_border_outputs(cfg: JawConfig, jaw: JawModel, out: Path, distance_mm: float,
+def run_border_outputs(jaw: JawModel, out: Path, distance_mm: float,
                        subfolders: bool = True) -> pd.DataFrame:
+    """The five border movements into ``out``: border.csv, bar figures, optionally each
+    movement's own outputs in a subfolder."""
     movements = run_border(jaw, distance_mm)
-    table = border_table(jaw, movements)
+    table = border_table(movements)
     out.mkdir(parents=True, exist_ok=True)
     export.write_csv(out / "border.csv", table)
-    fmax = np.array([mu.max_force_n for mu in cfg.muscles])
+    fmax = jaw.kernel.muscle_max_force
     for name, m in movements.items():
         report.plot_border_bars(m, fmax, out / f"bars_{name}", f"{name}: end of movement")
         if subfolders:
-            write_movement(jaw, m, out / name, cfg)
+            write_movement(m, out / name, jaw.config)
     return table
 
 
 def cmd_border(args) -> None:
     cfg = load_config(args.config)
-    table = run_border_outputs(cfg, JawModel(cfg), Path(args.out), args.distance)
+    table = run_border_outputs(JawModel(cfg), Path(args.out), args.distance)
     for _, r in table.iterrows():
         print(f"  {r['movement']:<22} {r['excursion_mm']:6.1f} mm  ({r['status']})")
     print(f"border movements in {args.out}/border.csv")
@@ -128,8 +130,7 @@ def cmd_run(args) -> None:
         metric_rows.append({"source": f"envelope_{method.value}", **hull.metrics(mesh)})
     primary = methods[0]
     shutil.copyfile(out / f"envelope_{primary.value}.stl", out / "envelope.stl")
-    jaw = JawModel(cfg)
-    btable = run_border_outputs(cfg, jaw, out / "border", args.distance, subfolders=False)
+    btable = run_border_outputs(JawModel(cfg), out / "border", args.distance, subfolders=False)
     metric_rows.append({"source": "border_movements", **border_extents(btable)})
     metrics = pd.DataFrame(metric_rows)
     export.write_csv(out / "metrics.csv", metrics)

@@ -113,8 +113,8 @@ def read_movements(folder: Path) -> list[dict]:
 def _parallel_rows(raw, path, settings, todo, workers, backend, scheduler) -> Iterator[dict]:
     from joblib import Parallel, delayed, parallel_config
 
-    tasks = (delayed(run_direction)(raw, path, settings, int(i), tuple(map(float, d)))
-             for i, d in todo)
+    jobs = [(raw, path, settings, int(i), tuple(map(float, d))) for i, d in todo]
+    tasks = (delayed(run_direction)(*job) for job in jobs)
     if backend == "dask":
         try:
             from dask.distributed import Client
@@ -131,10 +131,9 @@ def _parallel_rows(raw, path, settings, todo, workers, backend, scheduler) -> It
                 yield from Parallel(n_jobs=-1, return_as="generator_unordered")(tasks)
         finally:
             client.close()
-    elif workers == 1:
-        for t in tasks:
-            fn, args, kwargs = t
-            yield fn(*args, **kwargs)
+    elif workers == 1:  # in this process: no pool start-up, and debuggable
+        for job in jobs:
+            yield run_direction(*job)
     else:
         yield from Parallel(n_jobs=workers, return_as="generator_unordered",
                             batch_size=1)(tasks)

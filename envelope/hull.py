@@ -17,6 +17,7 @@ cm^2; all lengths stay in mm.
 
 from __future__ import annotations
 
+import math
 from enum import Enum
 from pathlib import Path
 
@@ -223,6 +224,21 @@ def _convex_mesh(pts: np.ndarray) -> trimesh.Trimesh:
     return mesh
 
 
+def _delaunay(pts: np.ndarray) -> tuple[Delaunay, np.ndarray, float, np.ndarray]:
+    """Delaunay simplices of 2-D or 3-D points with their circumradii [mm], the largest finite
+    circumradius, and their measures (areas [mm^2] or volumes [mm^3])."""
+    try:
+        tri = Delaunay(pts)
+    except QhullError as exc:  # pragma: no cover - degenerate input is rejected earlier
+        raise ValueError(f"Delaunay triangulation failed: {exc}") from exc
+    radii = _circumradii(pts, tri.simplices)
+    finite = radii[np.isfinite(radii)]
+    r_max = float(finite.max()) if len(finite) else 0.0
+    rel = pts[tri.simplices[:, 1:]] - pts[tri.simplices[:, :1]]
+    measures = np.abs(np.linalg.det(rel)) / math.factorial(pts.shape[1])
+    return tri, radii, r_max, measures
+
+
 def envelope_mesh(
     points_mm: np.ndarray,
     method: HullMethod,
@@ -281,16 +297,7 @@ def envelope_mesh(
         raise ValueError(f"alpha_mm must be a positive finite number, got {alpha_mm}")
     if not 0.0 <= min_coverage <= 1.0:
         raise ValueError(f"min_coverage must be in [0, 1], got {min_coverage}")
-    try:
-        tri = Delaunay(pts)
-    except QhullError as exc:  # pragma: no cover - degenerate input caught above
-        raise ValueError(f"Delaunay tetrahedralisation failed: {exc}") from exc
-
-    radii = _circumradii(pts, tri.simplices)
-    finite = radii[np.isfinite(radii)]
-    r_max = float(finite.max()) if len(finite) else 0.0
-    rel = pts[tri.simplices[:, 1:]] - pts[tri.simplices[:, :1]]
-    volumes = np.abs(np.linalg.det(rel)) / 6.0
+    tri, radii, r_max, volumes = _delaunay(pts)
 
     alpha = float(alpha_mm)
     while True:
@@ -433,12 +440,7 @@ def projection_outline(
     if alpha_mm is not None:
         if not (np.isfinite(alpha_mm) and alpha_mm > 0):
             raise ValueError(f"alpha_mm must be positive and finite, got {alpha_mm}")
-        tri = Delaunay(pts)
-        radii = _circumradii(pts, tri.simplices)
-        finite = radii[np.isfinite(radii)]
-        r_max = float(finite.max()) if len(finite) else 0.0
-        rel = pts[tri.simplices[:, 1:]] - pts[tri.simplices[:, :1]]
-        areas = np.abs(np.linalg.det(rel)) / 2.0
+        tri, radii, r_max, areas = _delaunay(pts)
         alpha = float(alpha_mm)
         while True:
             keep = _solid_subset(tri.neighbors, radii, alpha, areas)
