@@ -121,7 +121,7 @@ def simulate(jaw: JawModel, goal_m: np.ndarray, duration_s: float | None = None,
             status, message = Status.LP_FAILED, f"t = {state.t:.4f} s: {exc}"
             break
         u = control.excitations(state.a, a_lo, a_hi, A, ctl.horizon_s, tau_a, tau_d)
-        rec.record(jaw, state, out, u, A > 0.5)
+        rec.record(jaw, state, out, u, A >= 1.0 - 1e-9)  # asked for the upper bound
         c = rec.incisor[rec.k - 1]
         if not (np.all(np.isfinite(c))
                 and np.linalg.norm(c - rest.incisor) < sim.divergence_displacement_m
