@@ -508,10 +508,12 @@ def plot_posselt(
     )
     outline_alpha = None if is_convex else mesh.metadata.get("alpha_mm") or OUTLINE_ALPHA_MM
 
+    x_label = "x: posterior ← → anterior (mm)"
+    z_label = "z: inferior ← → superior (mm)"
     panels = (
-        ("sagittal", "x: posterior ← → anterior (mm)", "z: inferior ← → superior (mm)", "Sagittal"),
-        ("frontal", "y: subject's right ← → subject's left (mm)", "z: inferior ← → superior (mm)", "Frontal"),
-        ("horizontal", "x: posterior ← → anterior (mm)", "y: subject's right ← → left (mm)", "Horizontal"),
+        ("sagittal", x_label, z_label, "Sagittal"),
+        ("frontal", "y: subject's right ← → subject's left (mm)", z_label, "Frontal"),
+        ("horizontal", x_label, "y: subject's right ← → left (mm)", "Horizontal"),
     )
 
     fig = Figure(figsize=(15.0, 5.6), layout="constrained")

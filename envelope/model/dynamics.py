@@ -91,6 +91,19 @@ def _point(R, p, v, w, x_body, r, u):
 
 
 @njit(cache=True)
+def _line(R, p, v, w, x_body, fixed, r, u, e):
+    """A straight line from a mandible point to a fixed point: fills ``r``, ``u`` (see
+    :func:`_point`) and the unit vector ``e`` toward the fixed point; returns the length [m]."""
+    x0, x1, x2 = _point(R, p, v, w, x_body, r, u)
+    e[0] = fixed[0] - x0
+    e[1] = fixed[1] - x1
+    e[2] = fixed[2] - x2
+    length = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
+    e /= length
+    return length
+
+
+@njit(cache=True)
 def _accumulate(r, n, magnitude, dmag_dpos, dmag_dvel, F6, K6, D6, g):
     """Add a force ``magnitude * n`` acting at ``r`` (relative to the centre of mass) to the
     wrench ``F6``, and its rank-one stiffness/damping along the generalised direction
@@ -129,12 +142,7 @@ def evaluate(kernel, p, R, v, w, a, F6, K6, D6, muscle_force, muscle_active,
     e = np.empty(3)
     g = np.empty(6)
     for i in range(kernel.muscle_origin.shape[0]):
-        x0, x1, x2 = _point(R, p, v, w, kernel.muscle_insertion[i], r, u)
-        e[0] = kernel.muscle_origin[i, 0] - x0
-        e[1] = kernel.muscle_origin[i, 1] - x1
-        e[2] = kernel.muscle_origin[i, 2] - x2
-        length = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
-        e /= length
+        length = _line(R, p, v, w, kernel.muscle_insertion[i], kernel.muscle_origin[i], r, u, e)
         ldot = -(e[0] * u[0] + e[1] * u[1] + e[2] * u[2])
         lopt = kernel.muscle_optimal_length[i]
         lmax = kernel.muscle_max_length[i]
@@ -188,12 +196,7 @@ def evaluate(kernel, p, R, v, w, a, F6, K6, D6, muscle_force, muscle_active,
             _accumulate(r, nrm, f, -kernel.wall_stiffness[c], -kernel.wall_damping[c],
                         F6, K6, D6, g)
     for i in range(kernel.ligament_skull.shape[0]):
-        x0, x1, x2 = _point(R, p, v, w, kernel.ligament_mandible[i], r, u)
-        e[0] = kernel.ligament_skull[i, 0] - x0
-        e[1] = kernel.ligament_skull[i, 1] - x1
-        e[2] = kernel.ligament_skull[i, 2] - x2
-        length = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
-        e /= length
+        length = _line(R, p, v, w, kernel.ligament_mandible[i], kernel.ligament_skull[i], r, u, e)
         f, df = blankevoort_force(length, kernel.ligament_slack[i],
                                   kernel.ligament_toe_strain[i], kernel.ligament_stiffness[i])
         damping = 0.0
