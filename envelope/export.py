@@ -8,6 +8,7 @@ import datetime as _dt
 import importlib.metadata
 import json
 import platform
+import re
 from pathlib import Path
 
 import numpy as np
@@ -111,5 +112,79 @@ def write_json(path: Path, data: dict) -> None:
     tmp.replace(path)
 
 
-def write_csv(path: Path, frame: pd.DataFrame) -> None:
+_AXES = {"x": "x (anterior)", "y": "y (left)", "z": "z (superior)"}
+_POINTS = {"incisor": "lower incisor point", "condyle_left": "left condyle centre",
+           "condyle_right": "right condyle centre", "hyoid": "hyoid centre of mass"}
+_POINT = "|".join(_POINTS)
+#: (regular expression, description) of every column the tool writes; groups fill the text.
+COLUMNS: tuple[tuple[str, str], ...] = (
+    (r"time_s", "time since the start of the movement, s"),
+    (rf"({_POINT})_([xyz])_mm", "displacement of the {0} from rest along {1}, mm"),
+    (r"goal_([xyz])_mm", "goal: displacement of the lower incisor from rest along {0}, mm"),
+    (r"direction_([xyz])", "unit direction of the goal, component along {0}"),
+    (r"direction_id", "index of the goal direction in the run's direction set"),
+    (r"azimuth_deg", "mandible azimuth (rotation about z, positive to the left), deg"),
+    (r"elevation_deg", "mandible elevation (rotation about y, positive opens), deg"),
+    (r"roll_deg", "mandible roll (rotation about x), deg"),
+    (r"incisor_speed_mm_per_s", "speed of the lower incisor point, mm/s"),
+    (r"activation_(\w+)", "activation of {0}, 0-1"),
+    (r"excitation_(\w+)", "neural excitation of {0} chosen by the controller, 0-1"),
+    (r"force_(\w+)_n", "total (active + passive) force of {0}, N"),
+    (r"active_force_(\w+)_n", "active (contractile) force of {0}, N"),
+    (r"passive_force_(\w+)_n", "passive (parallel elastic) force of {0}, N"),
+    (r"joint_force_(\w+)_n", "normal force on the {0} from its articular surface, N"),
+    (r"tooth_force_(\w+)_n", "normal force on the {0} bite point from the upper teeth, N"),
+    (r"joint_wall_force_(\w+)_n", "force on the {0} wall of the glenoid fossa, N"),
+    (r"ligament_force_(\w+)_n", "tension of ligament {0}, N"),
+    (r"max_penetration_mm", "deepest overlap of any contact, mm"),
+    (r"movement", "border movement (goal direction named clinically)"),
+    (r"excursion_mm", "clinical excursion: opening = distance from rest, protrusion/retrusion"
+                      " = x (retrusion positive backward), laterodeviation = |y|, mm"),
+    (r"status", "how the movement ended: reached, stopped (still on the border), "
+                "not_settled (time over while moving), diverged, lp_failed"),
+    (r"message", "what ended the movement, in words"),
+    (r"end_time_s", "time at which the movement ended, s"),
+    (r"distance_to_goal_mm", "distance of the lower incisor from the goal at the end, mm"),
+    (r"time_to_stop_s", "time after which the incisor stayed within 1 mm of its end point, s"),
+    (r"total_muscle_force_n", "sum of all muscle forces at the end, N"),
+    (r"total_passive_force_n", "sum of all passive muscle forces at the end, N"),
+    (r"muscles_at_upper_bound", "muscles the controller drove to their 0.1 s upper activation"
+                                " bound at the end (;-separated)"),
+    (r"source", "what the metrics row measures: envelope_alpha / envelope_convex (the hull of "
+                "the stopping points) or border_movements (the five border movements)"),
+    (r"volume_cm3", "volume enclosed by the envelope, cm3"),
+    (r"area_cm2", "surface area of the envelope, cm2"),
+    (r"max_opening_mm", "vertical opening: lowest incisor position below rest, mm"),
+    (r"max_opening_distance_mm", "largest distance of the incisor from rest, mm"),
+    (r"protrusion_mm", "most anterior incisor position, mm in front of rest"),
+    (r"retrusion_mm", "most posterior incisor position, mm behind rest"),
+    (r"laterotrusion_left_mm", "farthest incisor position to the left, mm"),
+    (r"laterotrusion_right_mm", "farthest incisor position to the right, mm"),
+)
+_COMPILED = tuple((re.compile(pat), text) for pat, text in COLUMNS)
+
+
+def describe(column: str) -> str | None:
+    """The description of a column the tool writes, or None for an unknown name."""
+    for pat, text in _COMPILED:
+        m = pat.fullmatch(column)
+        if m:
+            groups = [_POINTS.get(g, _AXES.get(g, g)) for g in m.groups()]
+            return text.format(*groups)
+    return None
+
+
+def write_csv(path: Path, frame: pd.DataFrame, descriptions: dict[str, str] | None = None,
+              about: str = "") -> None:
+    """``frame`` as CSV, and beside it ``<stem>.columns.json`` describing every column
+    (``descriptions`` first, then :data:`COLUMNS`); an undescribed column is a bug."""
+    extra = descriptions or {}
+    columns = {c: extra.get(c) or describe(c) for c in map(str, frame.columns)}
+    missing = [c for c, d in columns.items() if d is None]
+    if missing:
+        raise ValueError(f"{path.name}: no description for columns {missing}")
     frame.to_csv(path, index=False, float_format="%.6g")
+    write_json(path.with_suffix(".columns.json"), {
+        "file": path.name, "about": about,
+        "frame": "skull: x anterior, y left, z superior; positions are displacements from "
+                 "rest", "columns": columns})

@@ -39,6 +39,9 @@ __all__ = [
 #: manifold (e.g. pinched edges/vertices); repeated until the convex hull.
 ALPHA_GROWTH = 1.25
 
+#: Default alpha radius (mm) of the envelope mesh (about the spacing of 400 stopping points).
+DEFAULT_ALPHA_MM = 8.0
+
 #: Default 2-D alpha (mm) for :func:`projection_outline`.
 OUTLINE_ALPHA_MM = 8.0
 
@@ -242,7 +245,7 @@ def _delaunay(pts: np.ndarray) -> tuple[Delaunay, np.ndarray, float, np.ndarray]
 def envelope_mesh(
     points_mm: np.ndarray,
     method: HullMethod,
-    alpha_mm: float = 8.0,
+    alpha_mm: float = DEFAULT_ALPHA_MM,
     min_coverage: float = 0.95,
 ) -> trimesh.Trimesh:
     """Closed envelope surface (mm) enclosing the stopping points.

@@ -1,0 +1,103 @@
+"""An envelope result folder: run (or resume) the movements, mesh the stopping points, run the
+border movements, and write every output with the manifest that made it.
+
+``build_result`` is what ``envelope run`` does; ``envelope sweep`` calls it once per config.
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import asdict
+from pathlib import Path
+from typing import Callable
+
+import pandas as pd
+
+from . import export, hull, report
+from .border import border_extents, border_table, run_border
+from .config import JawConfig
+from .explore import RunSettings, is_valid, run_envelope, run_key
+from .model.jaw import JawModel
+from .simulate import simulate
+
+FRAME = "skull: x anterior, y left, z superior; mm, displacement of the lower incisor from rest"
+HULL_CHOICES = ("alpha", "convex", "both")
+
+
+def write_movement(m, out: Path, cfg: JawConfig) -> dict:
+    """The outputs of one movement in ``out``: trajectory.csv, summary.json, figures."""
+    out.mkdir(parents=True, exist_ok=True)
+    export.write_csv(out / "trajectory.csv", export.trajectory_frame(m))
+    summ = export.summary(m)
+    summ.update(config=cfg.path, config_hash=cfg.hash, versions=export.versions())
+    export.write_json(out / "summary.json", summ)
+    report.plot_paths(m, out / "paths")
+    report.plot_activations(m, out / "activations")
+    return summ
+
+
+def simulate_outputs(cfg: JawConfig, goal_mm, duration_s: float, out: Path) -> dict:
+    """One goal-directed movement into ``out``; returns its summary."""
+    return write_movement(simulate(JawModel(cfg), goal_mm / 1000.0, duration_s), out, cfg)
+
+
+def border_outputs(jaw: JawModel, out: Path, distance_mm: float,
+                   subfolders: bool = True) -> pd.DataFrame:
+    """The five border movements into ``out``: border.csv, bar figures, optionally each
+    movement's own outputs in a subfolder."""
+    movements = run_border(jaw, distance_mm)
+    table = border_table(movements)
+    out.mkdir(parents=True, exist_ok=True)
+    export.write_csv(out / "border.csv", table)
+    fmax = jaw.kernel.muscle_max_force
+    for name, m in movements.items():
+        report.plot_border_bars(m, fmax, out / f"bars_{name}", f"{name}: end of movement")
+        if subfolders:
+            write_movement(m, out / name, jaw.config)
+    return table
+
+
+def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int = 2,
+                 backend: str = "loky", scheduler: str | None = None, hull_choice: str = "both",
+                 alpha_mm: float = hull.DEFAULT_ALPHA_MM,
+                 progress: Callable[[int, int, int], None] | None = None) -> dict:
+    """Run or resume the envelope of ``cfg`` into ``out`` and write endpoints.csv, the STL
+    meshes, metrics.csv, the border movements, the Posselt figure and manifest.json (written
+    last: a folder with a manifest is complete). Returns the manifest."""
+    started = export.now()
+    rows = run_envelope(cfg, settings, out, workers, backend, scheduler, progress)
+    endpoints = pd.DataFrame(rows)
+    export.write_csv(out / "endpoints.csv", endpoints)
+    ok = endpoints[[is_valid(r) for r in rows]]
+    points = ok[["incisor_x_mm", "incisor_y_mm", "incisor_z_mm"]].to_numpy()
+    methods = [hull.HullMethod(m) for m in (("alpha", "convex") if hull_choice == "both"
+                                            else (hull_choice,))]
+    metric_rows, meshes = [], {}
+    for method in methods:
+        mesh = hull.envelope_mesh(points, method, alpha_mm)
+        meshes[method] = mesh
+        mesh.export(out / f"envelope_{method.value}.stl")
+        metric_rows.append({"source": f"envelope_{method.value}", **hull.metrics(mesh)})
+    primary = methods[0]
+    shutil.copyfile(out / f"envelope_{primary.value}.stl", out / "envelope.stl")
+    btable = border_outputs(JawModel(cfg), out / "border", settings.goal_distance_mm,
+                            subfolders=False)
+    metric_rows.append({"source": "border_movements", **border_extents(btable)})
+    export.write_csv(out / "metrics.csv", pd.DataFrame(metric_rows))
+    hull.plot_posselt(points, meshes[primary], out / "posselt",
+                      f"{cfg.name}: {len(points)} stopping points, {primary.value} hull",
+                      metric_rows[0])
+    manifest = {
+        "config": cfg.path, "config_name": cfg.name, "config_hash": cfg.hash,
+        "run_key": run_key(cfg, settings), "settings": asdict(settings),
+        "hull": {"methods": [m.value for m in methods], "primary": primary.value,
+                 "alpha_mm": alpha_mm,
+                 "alpha_used_mm": meshes[primary].metadata.get("alpha_mm")},
+        "frame": FRAME, "length_unit": "mm",
+        "workers": workers, "backend": backend, "started": started,
+        "finished": export.now(), "directions": len(rows), "done": int(len(ok)),
+        "failed": int(len(rows) - len(ok)), "versions": export.versions(),
+    }
+    export.write_json(out / "config.json", cfg.raw)
+    export.write_json(out / "manifest.json", manifest)
+    return manifest
