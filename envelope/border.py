@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .determinants import movement_limits
+from .model.dynamics import Kernel
 from .model.jaw import JawModel
 from .simulate import Movement, simulate
 
@@ -38,8 +40,9 @@ def run_border(jaw: JawModel, distance_mm: float = 60.0) -> dict[str, Movement]:
             for name, u in BORDER_DIRECTIONS.items()}
 
 
-def border_table(movements: dict[str, Movement]) -> pd.DataFrame:
-    """``border.csv``: one row per movement, the end state and every muscle's share."""
+def border_table(movements: dict[str, Movement], kernel: Kernel) -> pd.DataFrame:
+    """``border.csv``: one row per movement, the end state, what limited it and every muscle's
+    share."""
     rows = []
     for name, m in movements.items():
         d = m.final_displacement * 1000.0
@@ -50,7 +53,8 @@ def border_table(movements: dict[str, Movement]) -> pd.DataFrame:
                "roll_deg": float(np.degrees(m.angles[-1, 2])),
                "status": m.status.value, "end_time_s": float(m.time[-1]),
                "total_muscle_force_n": float(m.muscle_force[-1].sum()),
-               "total_passive_force_n": float(m.muscle_passive[-1].sum())}
+               "total_passive_force_n": float(m.muscle_passive[-1].sum()),
+               **movement_limits(m, kernel)}
         for j, mus in enumerate(m.muscle_names):
             row[f"activation_{mus}"] = m.activation[-1, j]
             row[f"active_force_{mus}_n"] = m.muscle_active[-1, j]

@@ -18,6 +18,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from .config import JawConfig, config_hash, parse_config
+from .determinants import movement_limits
 from .export import endpoint_row
 from .model.jaw import JawModel
 from .simulate import Status, simulate
@@ -83,14 +84,17 @@ def _jaw(raw: dict, path: str) -> JawModel:
 
 def run_direction(raw: dict, path: str, settings: RunSettings, direction_id: int,
                   direction: tuple[float, float, float]) -> dict:
-    """One envelope movement (top level, picklable): the ``endpoints.csv`` row. A failure in
+    """One envelope movement (top level, picklable): the ``endpoints.csv`` row with what limited
+    it (:mod:`envelope.determinants`). A failure in
     the movement is a row with its status and message, never an exception."""
     u = np.asarray(direction, dtype=float)
     row = {"direction_id": direction_id, "direction_x": u[0], "direction_y": u[1],
            "direction_z": u[2]}
     try:
-        m = simulate(_jaw(raw, path), u * settings.goal_distance_mm / 1000.0, settings.duration_s)
+        jaw = _jaw(raw, path)
+        m = simulate(jaw, u * settings.goal_distance_mm / 1000.0, settings.duration_s)
         row.update(endpoint_row(m))
+        row.update(movement_limits(m, jaw.kernel))
     except Exception as exc:  # a failing movement is data, not the end of the run
         row.update(status=Status.DIVERGED.value, message=f"{type(exc).__name__}: {exc}")
     return row

@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .determinants import DESCRIPTIONS as LIMIT_DESCRIPTIONS
+from .determinants import METRIC_DESCRIPTIONS
 from .model.jaw import CONTACT_NAMES, WALL_NAMES
 from .simulate import Movement
 
@@ -160,6 +162,7 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     (r"retrusion_mm", "most posterior incisor position, mm behind rest"),
     (r"laterotrusion_left_mm", "farthest incisor position to the left, mm"),
     (r"laterotrusion_right_mm", "farthest incisor position to the right, mm"),
+    *((re.escape(k), v) for k, v in {**LIMIT_DESCRIPTIONS, **METRIC_DESCRIPTIONS}.items()),
 )
 _COMPILED = tuple((re.compile(pat), text) for pat, text in COLUMNS)
 

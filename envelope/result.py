@@ -15,6 +15,7 @@ import pandas as pd
 
 from . import export, hull, report
 from .border import border_extents, border_table, run_border
+from .determinants import border_limits, border_movement_limits
 from .config import JawConfig
 from .explore import RunSettings, is_valid, run_envelope, run_key
 from .model.jaw import JawModel
@@ -46,7 +47,7 @@ def border_outputs(jaw: JawModel, out: Path, distance_mm: float,
     """The five border movements into ``out``: border.csv, bar figures, optionally each
     movement's own outputs in a subfolder."""
     movements = run_border(jaw, distance_mm)
-    table = border_table(movements)
+    table = border_table(movements, jaw.kernel)
     out.mkdir(parents=True, exist_ok=True)
     export.write_csv(out / "border.csv", table)
     fmax = jaw.kernel.muscle_max_force
@@ -72,17 +73,20 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
     points = ok[["incisor_x_mm", "incisor_y_mm", "incisor_z_mm"]].to_numpy()
     methods = [hull.HullMethod(m) for m in (("alpha", "convex") if hull_choice == "both"
                                             else (hull_choice,))]
+    limits = border_limits([r for r in rows if is_valid(r)])
     metric_rows, meshes = [], {}
     for method in methods:
         mesh = hull.envelope_mesh(points, method, alpha_mm)
         meshes[method] = mesh
         mesh.export(out / f"envelope_{method.value}.stl")
-        metric_rows.append({"source": f"envelope_{method.value}", **hull.metrics(mesh)})
+        metric_rows.append({"source": f"envelope_{method.value}", **hull.metrics(mesh),
+                            **limits})
     primary = methods[0]
     shutil.copyfile(out / f"envelope_{primary.value}.stl", out / "envelope.stl")
     btable = border_outputs(JawModel(cfg), out / "border", settings.goal_distance_mm,
                             subfolders=False)
-    metric_rows.append({"source": "border_movements", **border_extents(btable)})
+    metric_rows.append({"source": "border_movements", **border_extents(btable),
+                        **border_movement_limits(btable)})
     export.write_csv(out / "metrics.csv", pd.DataFrame(metric_rows))
     hull.plot_posselt(points, meshes[primary], out / "posselt",
                       f"{cfg.name}: {len(points)} stopping points, {primary.value} hull",

@@ -45,6 +45,7 @@ class Movement:
     activation: np.ndarray  # (k, n)
     excitation: np.ndarray  # (k, n)
     upper_bound: np.ndarray  # (k, n) bool: muscle asked for its 0.1 s upper bound
+    helps: np.ndarray  # (k, n) bool: its pull has a positive LP coefficient (helps the goal)
     muscle_force: np.ndarray  # (k, n) [N]
     muscle_active: np.ndarray
     muscle_passive: np.ndarray
@@ -117,11 +118,12 @@ def simulate(jaw: JawModel, goal_m: np.ndarray, duration_s: float | None = None,
         try:
             A = control.choose(ctl, cols, fixed, W)
         except control.LPFailure as exc:
-            rec.record(jaw, state, out, np.zeros(n), np.zeros(n, bool))
+            rec.record(jaw, state, out, np.zeros(n), np.zeros(n, bool), np.zeros(n, bool))
             status, message = Status.LP_FAILED, f"t = {state.t:.4f} s: {exc}"
             break
         u = control.excitations(state.a, a_lo, a_hi, A, ctl.horizon_s, tau_a, tau_d)
-        rec.record(jaw, state, out, u, A >= 1.0 - 1e-9)  # asked for the upper bound
+        # asked for the upper bound; would pull toward the goal if it could
+        rec.record(jaw, state, out, u, A >= 1.0 - 1e-9, out.muscle_wrench @ W > 0.0)
         c = rec.incisor[rec.k - 1]
         if not (np.all(np.isfinite(c))
                 and np.linalg.norm(c - rest.incisor) < sim.divergence_displacement_m
@@ -166,6 +168,7 @@ class _Recorder:
         self.activation = np.zeros((size, n))
         self.excitation = np.zeros((size, n))
         self.upper = np.zeros((size, n), bool)
+        self.helps = np.zeros((size, n), bool)
         self.force = np.zeros((size, n))
         self.active = np.zeros((size, n))
         self.passive = np.zeros((size, n))
@@ -175,7 +178,7 @@ class _Recorder:
         self.ligament = np.zeros((size, n_lig))
         self.penetration = np.zeros(size)
 
-    def record(self, jaw: JawModel, state: State, out: Outputs, u, upper) -> None:
+    def record(self, jaw: JawModel, state: State, out: Outputs, u, upper, helps) -> None:
         i = self.k
         R = quat_to_matrix(state.q)
         self.time[i] = state.t
@@ -186,6 +189,7 @@ class _Recorder:
         self.activation[i] = state.a
         self.excitation[i] = u
         self.upper[i] = upper
+        self.helps[i] = helps
         self.force[i] = out.muscle_force
         self.active[i] = out.muscle_active
         self.passive[i] = out.muscle_passive
@@ -213,7 +217,7 @@ class _Recorder:
             time=self.time[s].copy(), incisor=self.incisor[s].copy(),
             condyles=self.condyles[s].copy(), angles=self.angles[s].copy(),
             activation=self.activation[s].copy(), excitation=self.excitation[s].copy(),
-            upper_bound=self.upper[s].copy(), muscle_force=self.force[s].copy(),
+            upper_bound=self.upper[s].copy(), helps=self.helps[s].copy(), muscle_force=self.force[s].copy(),
             muscle_active=self.active[s].copy(), muscle_passive=self.passive[s].copy(),
             muscle_length=self.length[s].copy(), contact_force=self.contact[s].copy(),
             wall_force=self.wall[s].copy(), ligament_force=self.ligament[s].copy(),

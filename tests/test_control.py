@@ -86,7 +86,7 @@ def test_activations_stay_within_their_bounds(jaw):
 
 
 def test_border_movements_mirror_and_stay_physical(jaw):
-    table = border_table(run_border(jaw))
+    table = border_table(run_border(jaw), jaw.kernel)
     t = table.set_index("movement")
     left, right = t.loc["laterodeviation_left"], t.loc["laterodeviation_right"]
     assert left["incisor_y_mm"] == pytest.approx(-right["incisor_y_mm"], abs=0.1)
