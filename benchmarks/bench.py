@@ -38,9 +38,11 @@ def main(directions: int = 400) -> None:
     out = Outputs(jaw.n_muscles, len(jaw.ligament_names))
     R = quat_to_matrix(s.q)
     n = 20000
-    call = per_call(lambda: evaluate(jaw.kernel, s.p, R, s.v, s.w, s.a, *out.args()), 2000)
+    call = per_call(lambda: evaluate(jaw.kernel, s.p, R, s.v, s.w, s.a, s.hyoid, *out.args()),
+                    2000)
     st = per_call(lambda: advance(jaw.kernel, s.p.copy(), s.q.copy(), s.v.copy(), s.w.copy(),
-                                  s.a.copy(), jaw.tone, 1e-4, n, False, *out.args()), 3) / n
+                                  s.a.copy(), s.hyoid.copy(), jaw.tone, 1e-4, n, False,
+                                  *out.args()), 3) / n
     print(f"right-hand side called from Python (24 muscles, 5 contacts, 4 walls, "
           f"{len(jaw.ligament_names)} ligaments): {call * 1e6:.1f} us per call, most of it "
           "dispatch")

@@ -48,6 +48,7 @@ def border_table(movements: dict[str, Movement], kernel: Kernel) -> pd.DataFrame
         d = m.final_displacement * 1000.0
         row = {"movement": name, "incisor_x_mm": d[0], "incisor_y_mm": d[1],
                "incisor_z_mm": d[2], "excursion_mm": excursion_mm(name, d),
+               **{f"hyoid_{c}_mm": h for c, h in zip("xyz", (m.hyoid[-1] - m.rest_hyoid) * 1000)},
                "azimuth_deg": float(np.degrees(m.angles[-1, 0])),
                "elevation_deg": float(np.degrees(m.angles[-1, 1])),
                "roll_deg": float(np.degrees(m.angles[-1, 2])),

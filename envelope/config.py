@@ -29,7 +29,10 @@ class ConfigError(ValueError):
 
 
 class HyoidMode(str, Enum):
+    """The hyoid bone: a fixed point (the 2001 model) or a rigid body of its own."""
+
     FIXED = "fixed"
+    MOBILE = "mobile"
 
 
 class Objective(str, Enum):
@@ -85,8 +88,17 @@ SCHEMA: dict[str, dict[str, Any]] = {
                    "still_distance_mm": "pos", "divergence_displacement_mm": "pos",
                    "divergence_penetration_mm": "pos", "source": "str"},
 }
+HYOID_SCHEMA: dict[str, Any] = {
+    "mass_kg": "pos", "centre_of_mass_mm": "vec3", "inertia_kg_mm2": "mat3",
+    "tissue_stiffness_n_per_m": "nonneg", "tissue_damping_n_s_per_m": "nonneg",
+    "tissue_rotational_stiffness_n_m_per_rad": "nonneg",
+    "tissue_rotational_damping_n_m_s_per_rad": "nonneg",
+    "synergy_leaders": "strs", "synergy_followers": "strs", "synergy_gain": "nonneg",
+    "source": "str",
+}
 MUSCLE_SCHEMA: dict[str, Any] = {
-    "name": "str", "origin_body": "str", "origin_mm": "vec3", "insertion_mm": "vec3",
+    "name": "str", "origin_body": "str", "insertion_body": "str", "origin_mm": "vec3",
+    "insertion_mm": "vec3",
     "pcsa_cm2": "pos", "optimal_length_mm": "pos", "max_length_mm": "pos",
     "tendon_ratio": "fraction", "passive_fraction": "fraction", "source": "str",
 }
@@ -96,7 +108,9 @@ LIGAMENT_SCHEMA: dict[str, Any] = {
     "source": "str",
 }
 OPTIONAL = {"meta": {"description", "frame", "length_unit"}}
-ORIGIN_BODIES = ("skull", "hyoid")
+ORIGIN_BODIES = ("skull", "hyoid", "thyroid", "sternum")  # all fixed but a mobile hyoid
+INSERTION_BODIES = ("mandible", "hyoid")
+DEPRESSOR_ORIGINS = ("thyroid", "sternum")
 SIDES = ("left", "right")
 
 
@@ -116,8 +130,12 @@ class Profile:
 
 @dataclass(frozen=True)
 class Muscle:
+    """A muscle portion from its origin (fixed, or the hyoid) to its insertion (the mandible,
+    or the hyoid for the hyoid's own muscles)."""
+
     name: str
     origin_body: str
+    insertion_body: str
     origin_m: tuple[float, float, float]
     insertion_m: tuple[float, float, float]
     max_force_n: float
@@ -133,6 +151,21 @@ class Muscle:
     @property
     def group(self) -> str:
         return self.name.rsplit("_", 1)[0]
+
+
+@dataclass(frozen=True)
+class Hyoid:
+    """The hyoid bone as a rigid body (used when ``model.hyoid = "mobile"``): mass, inertia,
+    the passive tissue that holds it at rest (a spring-damper to its rest pose whose preload
+    carries its weight), and the synergy that recruits its muscles (docs/model.md)."""
+
+    mass_kg: float
+    centre_of_mass_m: tuple[float, float, float]
+    inertia_kg_m2: tuple[tuple[float, float, float], ...]
+    tissue: tuple[float, float, float, float]  # N/m, N s/m, N m/rad, N m s/rad
+    synergy_leaders: tuple[str, ...]
+    synergy_followers: tuple[str, ...]
+    synergy_gain: float
 
 
 @dataclass(frozen=True)
@@ -197,6 +230,8 @@ class JawConfig:
     muscle_constants: tuple[float, float, float, float, float, float]
     muscles: tuple[Muscle, ...]
     ligaments: tuple[Ligament, ...]
+    hyoid_mode: HyoidMode
+    hyoid: Hyoid | None  # None: no [hyoid] table (allowed with a fixed hyoid)
     tone_activation: float
     tone_muscles: tuple[str, ...]
     controller: Controller
@@ -250,7 +285,7 @@ class _Checker:
             "fraction": "a number in [0, 1]", "vec3": "a list of 3 numbers",
             "mat3": "a 3x3 list of lists of numbers", "floats": "a list of numbers",
             "str": "a string", "strs": "a list of strings",
-            "tables": "an array of tables ([[muscles]] / [[ligaments]])",
+            "table": "a table", "tables": "an array of tables ([[muscles]] / [[ligaments]])",
         }[kind]
 
     def value(self, key: str, v: Any, kind: Any) -> Any:
@@ -313,8 +348,8 @@ def mm(v: tuple[float, ...]) -> tuple[float, ...]:
 def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
     """Validate a parsed config dict and build the parameter set."""
     c = _Checker(path)
-    c.keys("<top level>", raw, {**SCHEMA, "muscles": "tables", "ligaments": "tables"},
-           optional=("ligaments",))
+    c.keys("<top level>", raw, {**SCHEMA, "hyoid": "table", "muscles": "tables",
+                                "ligaments": "tables"}, optional=("ligaments", "hyoid"))
     t = {name: c.table(name, raw[name], schema, OPTIONAL.get(name, ()))
          for name, schema in SCHEMA.items()}
     if not isinstance(raw["muscles"], list) or not raw["muscles"]:
@@ -334,6 +369,11 @@ def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
         if d["origin_body"] not in ORIGIN_BODIES:
             c.fail(f"{where}.origin_body", f"expected one of {ORIGIN_BODIES}, got "
                    f"{d['origin_body']!r}")
+        if d["insertion_body"] not in INSERTION_BODIES:
+            c.fail(f"{where}.insertion_body", f"expected one of {INSERTION_BODIES}, got "
+                   f"{d['insertion_body']!r}")
+        if d["origin_body"] == d["insertion_body"]:
+            c.fail(f"{where}.insertion_body", "expected a body other than the origin's")
         length = float(np.linalg.norm(np.subtract(d["origin_mm"], d["insertion_mm"])))
         if length < 1.0:
             c.fail(f"{where}.insertion_mm", f"origin and insertion coincide ({length:.3g} mm "
@@ -344,7 +384,8 @@ def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
         if d["tendon_ratio"] >= 1.0:
             c.fail(f"{where}.tendon_ratio", "expected a number in [0, 1), got 1")
         fmax = d["pcsa_cm2"] * t["muscle_model"]["specific_tension_n_per_cm2"]
-        muscles.append(Muscle(name, d["origin_body"], mm(d["origin_mm"]), mm(d["insertion_mm"]),
+        muscles.append(Muscle(name, d["origin_body"], d["insertion_body"], mm(d["origin_mm"]),
+                              mm(d["insertion_mm"]),
                               fmax, d["optimal_length_mm"] / 1000, d["max_length_mm"] / 1000,
                               d["tendon_ratio"], d["passive_fraction"]))
     ligs = []
@@ -365,6 +406,8 @@ def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
     inertia = np.array(t["mandible"]["inertia_kg_mm2"])
     if not np.allclose(inertia, inertia.T) or np.any(np.linalg.eigvalsh(inertia) <= 0):
         c.fail("mandible.inertia_kg_mm2", "expected a symmetric positive definite tensor")
+    mode = t["model"]["hyoid"]
+    hyoid = _hyoid(c, raw, muscles, groups, mode)
     mmod, ctl, sim, j, th = (t["muscle_model"], t["controller"], t["simulation"], t["joint"],
                              t["teeth"])
     if sim["time_step_s"] > ctl["control_interval_s"]:
@@ -395,6 +438,8 @@ def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
                           mmod["deactivation_time_constant_s"]),
         muscles=tuple(muscles),
         ligaments=tuple(ligs),
+        hyoid_mode=mode,
+        hyoid=hyoid,
         tone_activation=t["rest"]["tone_activation"],
         tone_muscles=t["rest"]["tone_muscles"],
         controller=Controller(
@@ -410,6 +455,44 @@ def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
                               sim["divergence_displacement_mm"] / 1000,
                               sim["divergence_penetration_mm"] / 1000),
     )
+
+
+def _hyoid(c: _Checker, raw: dict, muscles: list[Muscle], groups: set[str],
+           mode: HyoidMode) -> Hyoid | None:
+    """The [hyoid] table, and what a mobile hyoid needs: the table, infrahyoid depressors
+    (origin on the thyroid or sternum) and suspending muscles from the skull."""
+    if "hyoid" not in raw:
+        if mode is HyoidMode.MOBILE:
+            c.fail("hyoid", "model.hyoid = 'mobile' needs a [hyoid] table with "
+                   + ", ".join(k for k in HYOID_SCHEMA if k != "source"))
+        return None
+    h = c.table("hyoid", raw["hyoid"], HYOID_SCHEMA)
+    if mode is HyoidMode.MOBILE:
+        on_hyoid = [m for m in muscles if m.insertion_body == "hyoid"]
+        for what, bodies, examples in (
+                ("infrahyoid depressors (origin_body 'thyroid' or 'sternum')", DEPRESSOR_ORIGINS,
+                 "thyrohyoid, sternohyoid, omohyoid"),
+                ("suspending muscles from the skull (origin_body 'skull')", ("skull",),
+                 "posterior_digastric, stylohyoid")):
+            if not any(m.origin_body in bodies for m in on_hyoid):
+                c.fail("muscles", f"model.hyoid = 'mobile' needs {what} inserting on the hyoid "
+                       f"(insertion_body = 'hyoid'), e.g. {examples} from "
+                       "shared/data/dynjaw/hyoid_muscles.csv; the config has none")
+    for key in ("synergy_leaders", "synergy_followers"):
+        for g in h[key]:
+            if g not in groups:
+                near = difflib.get_close_matches(g, sorted(groups), n=2)
+                c.fail(f"hyoid.{key}", f"unknown muscle group {g!r}"
+                       + (f"; did you mean {' or '.join(near)}?" if near else ""))
+    inertia = np.array(h["inertia_kg_mm2"])
+    if not np.allclose(inertia, inertia.T) or np.any(np.linalg.eigvalsh(inertia) <= 0):
+        c.fail("hyoid.inertia_kg_mm2", "expected a symmetric positive definite tensor")
+    return Hyoid(h["mass_kg"], mm(h["centre_of_mass_mm"]),
+                 tuple(tuple(x * 1e-6 for x in r) for r in inertia.tolist()),
+                 (h["tissue_stiffness_n_per_m"], h["tissue_damping_n_s_per_m"],
+                  h["tissue_rotational_stiffness_n_m_per_rad"],
+                  h["tissue_rotational_damping_n_m_s_per_rad"]),
+                 tuple(h["synergy_leaders"]), tuple(h["synergy_followers"]), h["synergy_gain"])
 
 
 def read_toml(path: str | Path) -> dict:

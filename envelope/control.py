@@ -116,6 +116,12 @@ def choose(ctl: Controller, cols: np.ndarray, fixed: np.ndarray, W: np.ndarray) 
     return solve_highs(cols, fixed, W, ctl.roll_moment_limit_n_m)
 
 
+def synergy(u: np.ndarray, leaders: np.ndarray, gain: float) -> float:
+    """Excitation of a hyoid muscle in synergy with the suprahyoid openers of its side:
+    ``gain`` times their mean excitation, at most 1 (docs/model.md, hyoid)."""
+    return min(1.0, gain * float(u[leaders].mean()))
+
+
 @njit(cache=True)
 def excitations(a, a_lo, a_hi, A, horizon, tau_act, tau_deact):
     """Excitations that drive each activation to ``a_lo + A (a_hi - a_lo)`` over the horizon

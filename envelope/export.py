@@ -36,6 +36,7 @@ def trajectory_frame(m: Movement) -> pd.DataFrame:
     cols.update(_xyz("incisor", m.incisor - m.rest_incisor))
     cols.update(_xyz("condyle_left", m.condyles[:, 0] - m.rest_condyles[0]))
     cols.update(_xyz("condyle_right", m.condyles[:, 1] - m.rest_condyles[1]))
+    cols.update(_xyz("hyoid", m.hyoid - m.rest_hyoid))
     deg = np.degrees(m.angles)
     cols.update(azimuth_deg=deg[:, 0], elevation_deg=deg[:, 1], roll_deg=deg[:, 2])
     cols["incisor_speed_mm_per_s"] = m.speed * 1000.0
@@ -80,7 +81,8 @@ def endpoint_row(m: Movement) -> dict:
     row = {f"goal_{c}_mm": float(m.goal[i] * 1000.0) for i, c in enumerate("xyz")}
     for prefix, v in (("incisor", m.incisor[-1] - m.rest_incisor),
                       ("condyle_left", m.condyles[-1, 0] - m.rest_condyles[0]),
-                      ("condyle_right", m.condyles[-1, 1] - m.rest_condyles[1])):
+                      ("condyle_right", m.condyles[-1, 1] - m.rest_condyles[1]),
+                      ("hyoid", m.hyoid[-1] - m.rest_hyoid)):
         row.update({f"{prefix}_{c}_mm": float(v[i] * 1000.0) for i, c in enumerate("xyz")})
     deg = np.degrees(m.angles[-1])
     row.update(azimuth_deg=float(deg[0]), elevation_deg=float(deg[1]), roll_deg=float(deg[2]))

@@ -41,6 +41,8 @@ class Movement:
     time: np.ndarray  # (k,)
     incisor: np.ndarray  # (k, 3) absolute [m]
     condyles: np.ndarray  # (k, 2, 3)
+    rest_hyoid: np.ndarray  # (3,) hyoid centre of mass at rest
+    hyoid: np.ndarray  # (k, 3) absolute [m] (constant when the hyoid is fixed)
     angles: np.ndarray  # (k, 3) azimuth, elevation, roll [rad]
     activation: np.ndarray  # (k, n)
     excitation: np.ndarray  # (k, n)
@@ -110,7 +112,8 @@ def simulate(jaw: JawModel, goal_m: np.ndarray, duration_s: float | None = None,
     status, message = Status.NOT_SETTLED, f"still moving after {duration:g} s"
     for i in range(n_ctrl + 1):
         # one evaluation per control instant serves the LP, the record and the first step
-        evaluate(k, state.p, quat_to_matrix(state.q), state.v, state.w, state.a, *out.args())
+        evaluate(k, state.p, quat_to_matrix(state.q), state.v, state.w, state.a, state.hyoid,
+                 *out.args())
         cols, fixed, W, a_lo, a_hi = control.control_problem(
             k, state.p, state.q, state.v, state.w, state.a, jaw.incisor_body, goal_abs,
             ctl.horizon_s, code, weights, ctl.moment_length_scale_m, ctl.velocity_feedback_s,
@@ -122,6 +125,8 @@ def simulate(jaw: JawModel, goal_m: np.ndarray, duration_s: float | None = None,
             status, message = Status.LP_FAILED, f"t = {state.t:.4f} s: {exc}"
             break
         u = control.excitations(state.a, a_lo, a_hi, A, ctl.horizon_s, tau_a, tau_d)
+        for followers, leaders in jaw.synergy:
+            u[followers] = control.synergy(u, leaders, jaw.config.hyoid.synergy_gain)
         # asked for the upper bound; would pull toward the goal if it could
         rec.record(jaw, state, out, u, A >= 1.0 - 1e-9, out.muscle_wrench @ W > 0.0)
         c = rec.incisor[rec.k - 1]
@@ -146,7 +151,8 @@ def simulate(jaw: JawModel, goal_m: np.ndarray, duration_s: float | None = None,
                 break
         if i == n_ctrl:
             break
-        advance(k, state.p, state.q, state.v, state.w, state.a, u, dt, nsub, True, *out.args())
+        advance(k, state.p, state.q, state.v, state.w, state.a, state.hyoid, u, dt, nsub, True,
+                *out.args())
         state.t += ctl.control_interval_s
     if status is Status.NOT_SETTLED:
         if np.linalg.norm(rec.incisor[rec.k - 1] - goal_abs) <= sim.reach_tolerance_m:
@@ -164,6 +170,7 @@ class _Recorder:
         self.time = np.zeros(size)
         self.incisor = np.zeros((size, 3))
         self.condyles = np.zeros((size, 2, 3))
+        self.hyoid = np.zeros((size, 3))
         self.angles = np.zeros((size, 3))
         self.activation = np.zeros((size, n))
         self.excitation = np.zeros((size, n))
@@ -185,6 +192,7 @@ class _Recorder:
         self.incisor[i] = state.p + R @ jaw.incisor_body
         self.condyles[i, 0] = state.p + R @ jaw.condyle_body[0]
         self.condyles[i, 1] = state.p + R @ jaw.condyle_body[1]
+        self.hyoid[i] = state.hyoid[:3]
         self.angles[i] = orientation_angles(R)
         self.activation[i] = state.a
         self.excitation[i] = u
@@ -215,7 +223,8 @@ class _Recorder:
             goal=np.asarray(goal, float), rest_incisor=rest.incisor,
             rest_condyles=np.array([rest.condyle_left, rest.condyle_right]),
             time=self.time[s].copy(), incisor=self.incisor[s].copy(),
-            condyles=self.condyles[s].copy(), angles=self.angles[s].copy(),
+            condyles=self.condyles[s].copy(), rest_hyoid=rest.hyoid,
+            hyoid=self.hyoid[s].copy(), angles=self.angles[s].copy(),
             activation=self.activation[s].copy(), excitation=self.excitation[s].copy(),
             upper_bound=self.upper[s].copy(), helps=self.helps[s].copy(), muscle_force=self.force[s].copy(),
             muscle_active=self.active[s].copy(), muscle_passive=self.passive[s].copy(),

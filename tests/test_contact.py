@@ -169,7 +169,8 @@ def _hand_wrench(jaw, raw, i, a, p, R):
 def _evaluate(jaw, p, R, a):
     out = Outputs(jaw.n_muscles, len(jaw.ligament_names))
     z = np.zeros(3)
-    evaluate(jaw.kernel, p, R, z, z, np.asarray(a, dtype=float), *out.args())
+    evaluate(jaw.kernel, p, R, z, z, np.asarray(a, dtype=float), jaw.closed_state().hyoid,
+             *out.args())
     return out
 
 

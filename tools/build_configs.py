@@ -283,6 +283,7 @@ def dynjaw_muscles(data: Path) -> list[dict]:
         out.append({
             "name": name,
             "origin_body": body,
+            "insertion_body": "mandible",
             "origin_mm": o,
             "insertion_mm": i,
             "pcsa_cm2": float(r["max_force_N"]) / 40.0,
@@ -343,7 +344,83 @@ def exosim_ligaments(data: Path, condyle_left: np.ndarray) -> list[dict]:
     return out
 
 
-def build_default(data: Path) -> str:
+HYOID_MUSCLE_NAMES = {"thyrohyoid": "thyrohyoid", "sternohyoid": "sternohyoid",
+                      "omohyoid": "omohyoid", "posterior digastric": "posterior_digastric",
+                      "stylohyoid": "stylohyoid"}
+SUPRAHYOIDS = ["anterior_digastric", "geniohyoid", "anterior_mylohyoid", "posterior_mylohyoid"]
+HYOID_FOLLOWERS = ["thyrohyoid", "sternohyoid", "omohyoid"]
+
+
+def hyoid_muscles(data: Path) -> list[dict]:
+    """The hyoid's own muscles (dynjaw's larynx variant), origin = the fixed end."""
+    dyn = {r["name"]: r for r in read(data / "dynjaw/muscles.csv")}
+    out = []
+    for r in read(data / "dynjaw/hyoid_muscles.csv"):
+        o = to_project([float(r[f"origin_{c}"]) for c in "xyz"])
+        i = to_project([float(r[f"insertion_{c}"]) for c in "xyz"])
+        fixed_body = r["origin_body"]
+        if r["origin_body"] == "hyoid":  # depressors: the fixed end is the lower one
+            o, i = i, o
+            fixed_body = r["insertion_body"]
+        body = "skull" if fixed_body == "maxilla" else fixed_body
+        ratio_row = dyn.get(r["name"], dyn["anterior digastric"])
+        ratio = float(ratio_row["maxLen_over_optLen"])
+        out.append({
+            "name": f"{HYOID_MUSCLE_NAMES[r['name']]}_{r['side']}",
+            "origin_body": body,
+            "insertion_body": "hyoid",
+            "origin_mm": o,
+            "insertion_mm": i,
+            "pcsa_cm2": float(r["max_force_N"]) / 40.0,
+            "optimal_length_mm": float(r["rest_length_mm"]),
+            "max_length_mm": float(r["rest_length_mm"]) * ratio,
+            "tendon_ratio": float(r["tendon_ratio"]),
+            "passive_fraction": float(ratio_row["passive_fraction"]),
+            "source": (
+                f"shared/data/dynjaw/hyoid_muscles.csv row '{r['name']},{r['side']}' "
+                f"({r['source']}); pcsa = max_force_N / 40 N/cm2; optimal length = rest length; "
+                f"max/optimal length ratio {ratio:g} and passive fraction from "
+                f"shared/data/dynjaw/muscles.csv row '{ratio_row['name']}' (the source's value "
+                "for its hyoid muscles); origin = the fixed end; frame mapped (x,y,z) = (-y,x,z)."
+            ),
+        })
+    return out
+
+
+def hyoid_table(data: Path) -> dict:
+    body = next(r for r in read(data / "dynjaw/bodies.csv") if r["body"] == "hyoid")
+    Ia = np.array([
+        [float(body["Ixx"]), float(body["Ixy"]), float(body["Ixz"])],
+        [float(body["Ixy"]), float(body["Iyy"]), float(body["Iyz"])],
+        [float(body["Ixz"]), float(body["Iyz"]), float(body["Izz"])],
+    ])
+    return {
+        "mass_kg": float(body["mass_kg"]),
+        "centre_of_mass_mm": to_project([float(body[f"com_{c}_mm"]) for c in "xyz"]),
+        "inertia_kg_mm2": [list(row) for row in R_DATA @ Ia @ R_DATA.T],
+        "tissue_stiffness_n_per_m": 100.0,
+        "tissue_damping_n_s_per_m": 2.0,
+        "tissue_rotational_stiffness_n_m_per_rad": 0.5,
+        "tissue_rotational_damping_n_m_s_per_rad": 0.005,
+        "synergy_leaders": SUPRAHYOIDS,
+        "synergy_followers": HYOID_FOLLOWERS,
+        "synergy_gain": 1.0,
+        "source": (
+            "mass, centre of mass and inertia: shared/data/dynjaw/bodies.csv row 'hyoid' "
+            f"({DYNJAW}/JawModel.java), rotated into the skull frame as R I R^T. Tissue "
+            "(pharynx, hyoglossus, thyrohyoid membrane; not in the data): modelling choice, a "
+            "soft spring-damper to the rest pose whose preload carries the hyoid's 0.1 N "
+            "weight; 100 N/m moves the hyoid 10 mm for 1 N, a few per cent of the muscle forces "
+            "that act on it, and with 2 N s/m damps its 0.01 kg near critically; rotational "
+            "0.5 N m/rad and 0.005 N m s/rad hold its orientation against the few-tenths N m "
+            "moments of asymmetric pulls. Synergy (docs/model.md, hyoid): the depressors and the "
+            "posterior digastric follow the same side's suprahyoid openers (the digastric's "
+            "bellies share one tendon); the stylohyoid stays silent, as in opening EMG."
+        ),
+    }
+
+
+def build_default(data: Path, mobile: bool = False) -> str:
     lm = read(data / "dynjaw/landmarks.csv")
     body = next(r for r in read(data / "dynjaw/bodies.csv")
                 if r["body"] == "jaw" and r["frame"].startswith("Amira"))
@@ -363,14 +440,21 @@ def build_default(data: Path) -> str:
         "# table names the source of its numbers. Frame: skull, x anterior, y left, z superior,\n"
         "# positions in mm at the closed (intercuspal) position.\n",
         table("meta", {
-            "name": "default",
-            "description": "Symmetric reference jaw: dynjaw geometry and Peck 2000 muscles, "
-                           "12 portions per side, fixed hyoid.",
+            "name": "mobile_hyoid" if mobile else "default",
+            "description": (
+                "The reference jaw with a mobile hyoid: dynjaw geometry and Peck 2000 muscles, "
+                "12 jaw portions and 5 hyoid muscles per side." if mobile else
+                "Symmetric reference jaw: dynjaw geometry and Peck 2000 muscles, "
+                "12 portions per side, fixed hyoid."),
             "frame": "skull",
             "length_unit": "mm",
             "source": f"{DYNJAW} (BSD-2, see configs/LICENSE-artisynth_models)",
         }),
         table("model", {
+            "hyoid": "mobile",
+            "source": "issue 6: the hyoid a rigid body moved by its muscles (method.md sec. 6: "
+                      "the 2001 authors blame the fixed hyoid for the small opening)",
+        } if mobile else {
             "hyoid": "fixed",
             "source": "Koolstra & van Eijden 2001: the hyoid bone is fixed (method.md sec. 2)",
         }),
@@ -394,7 +478,11 @@ def build_default(data: Path) -> str:
         table("controller", controller_table()),
         table("simulation", simulation_table()),
     ]
-    parts += [table("muscles", m, array=True) for m in dynjaw_muscles(data)]
+    muscles = dynjaw_muscles(data)
+    if mobile:
+        parts.append(table("hyoid", hyoid_table(data)))
+        muscles += hyoid_muscles(data)
+    parts += [table("muscles", m, array=True) for m in muscles]
     parts += [table("ligaments", g, array=True) for g in exosim_ligaments(data, cl)]
     return "\n".join(parts)
 
@@ -440,6 +528,7 @@ def build_cey(data: Path) -> str:
         muscles.append({
             "name": name,
             "origin_body": body,
+            "insertion_body": "mandible",
             "origin_mm": o,
             "insertion_mm": i,
             "pcsa_cm2": float(r["max_force_N"]) / 40.0,
@@ -544,10 +633,11 @@ def main(argv: list[str]) -> None:
     data = Path(argv[1] if len(argv) > 1 else "../shared/data")
     out = Path("configs")
     (out / "default.toml").write_text(build_default(data))
+    (out / "mobile_hyoid.toml").write_text(build_default(data, mobile=True))
     (out / "cey.toml").write_text(build_cey(data))
     lic = (data / "dynjaw/LICENSE-artisynth_models").read_text()
     (out / "LICENSE-artisynth_models").write_text(lic)
-    print("wrote", out / "default.toml", out / "cey.toml")
+    print("wrote", out / "default.toml", out / "mobile_hyoid.toml", out / "cey.toml")
 
 
 if __name__ == "__main__":

@@ -1,11 +1,17 @@
-"""Newton-Euler dynamics of the mandible and its linearly implicit time step.
+"""Newton-Euler dynamics of the mandible (and a mobile hyoid) and the linearly implicit step.
 
 State (SI, skull frame): centre-of-mass position ``p`` [m], orientation quaternion ``q``, linear
-velocity ``v`` [m/s], angular velocity ``w`` [rad/s] and one activation per muscle. Every force
-element (muscle, condyle and tooth contact, joint wall, ligament, gravity) acts at a point; its
-force and moment about the centre of mass add up to the six-component wrench
+velocity ``v`` [m/s], angular velocity ``w`` [rad/s] and one activation per muscle; with a
+mobile hyoid also the hyoid's, packed as ``hyoid = (p, q, v, w)`` (13,). Every force element
+(muscle, condyle and tooth contact, joint wall, ligament, gravity, the hyoid's tissue) acts at a
+point; its force and moment about the centre of mass add up to each body's six-component wrench
 
     m dv/dt = F,      I dw/dt = M - w x (I w),      I = R I_body R^T.
+
+A suprahyoid muscle pulls both bodies with one force (equal and opposite at its two ends). The
+bodies are stepped one after the other from the same evaluation: each step is implicit in its
+own body's stiffness (the other end of a shared muscle held where it is over the step) and
+explicit in the coupling, which is weak next to either body's own stiffness.
 
 Contacts make the system stiff (2e6 N/m on a 0.05 kg effective mass), and force-velocity
 damping of strong muscles more so. The step is linearly implicit (a Rosenbrock-Euler step on
@@ -49,8 +55,11 @@ class Kernel(NamedTuple):
     mass: float
     gravity: float
     inertia_body: np.ndarray  # (3, 3) kg m^2 about the centre of mass
-    muscle_origin: np.ndarray  # (n, 3) fixed end, world
-    muscle_insertion: np.ndarray  # (n, 3) mandible end, body
+    muscle_origin: np.ndarray  # (n, 3) fixed end, world (the rest point if it is on the hyoid)
+    muscle_insertion: np.ndarray  # (n, 3) moving end, in its body's frame (mandible or hyoid)
+    muscle_on_hyoid: np.ndarray  # (n,) bool: inserts on the hyoid (the hyoid's own muscles)
+    muscle_from_hyoid: np.ndarray  # (n,) bool: origin moves with a mobile hyoid (suprahyoids)
+    muscle_hyoid_origin: np.ndarray  # (n, 3) that origin in the hyoid frame (zeros otherwise)
     muscle_max_force: np.ndarray  # (n,) N
     muscle_optimal_length: np.ndarray  # (n,) m, muscle-tendon length at optimal fibre length
     muscle_tendon_ratio: np.ndarray  # (n,)
@@ -76,6 +85,11 @@ class Kernel(NamedTuple):
     ligament_toe_strain: np.ndarray  # (l,)
     ligament_stiffness: np.ndarray  # (l,) N per unit strain
     ligament_damping: np.ndarray  # (l,) N s/m
+    hyoid_mobile: bool
+    hyoid_mass: float  # kg
+    hyoid_inertia_body: np.ndarray  # (3, 3) kg m^2 about its centre of mass
+    hyoid_rest: np.ndarray  # (3,) centre of mass at rest, world
+    hyoid_tissue: np.ndarray  # (4,) N/m, N s/m, N m/rad, N m s/rad to the rest pose
 
 
 @njit(cache=True)
@@ -123,46 +137,108 @@ def _accumulate(r, n, magnitude, dmag_dpos, dmag_dvel, F6, K6, D6, g):
 
 
 @njit(cache=True)
-def evaluate(kernel, p, R, v, w, a, F6, K6, D6, muscle_force, muscle_active,
-             muscle_passive, muscle_length, muscle_wrench, muscle_gain, profile_force,
-             wall_force, ligament_force, gap_out):
-    """Fill the wrench about the centre of mass ``F6`` [N, N m] (gravity included, gyroscopic
-    term excluded), its stiffness ``K6`` and damping ``D6``, the force of every element [N],
-    each muscle's unit wrench ``muscle_wrench`` (n, 6) and active force per unit activation
-    ``muscle_gain`` [N] at its present length and velocity, and the gaps of the contacts then
-    the walls [m] (negative = overlap)."""
+def _muscle(kernel, i, length, ldot, a):
+    """Hill-type force of muscle ``i`` at ``length`` [m], lengthening speed ``ldot`` [m/s] and
+    activation ``a``: (active, passive, active force per unit activation, d force/d length,
+    d force/d ldot) [N, N, N, N/m, N s/m]."""
+    hw, vmax, curv, fecc = (kernel.muscle_constants[0], kernel.muscle_constants[1],
+                            kernel.muscle_constants[2], kernel.muscle_constants[3])
+    lopt = kernel.muscle_optimal_length[i]
+    lmax = kernel.muscle_max_length[i]
+    frac = kernel.muscle_passive_fraction[i]
+    tr = kernel.muscle_tendon_ratio[i]
+    fibre = (1.0 - tr) * lopt
+    lf = (length - tr * lopt) / fibre
+    vf = ldot / (fibre * vmax)
+    fmax = kernel.muscle_max_force[i]
+    fl = active_force_length(lf, hw)
+    fv = force_velocity(vf, curv, fecc)
+    gain = fmax * fl * fv
+    passive = fmax * passive_force_length(length, lopt, lmax, frac)
+    df_dl = fmax * (a * active_force_length_slope(lf, hw) * fv / fibre
+                    + passive_force_length_slope(length, lopt, lmax, frac))
+    df_dldot = fmax * a * fl * force_velocity_slope(vf, curv, fecc) / (fibre * vmax)
+    return a * gain, passive, gain, df_dl, df_dldot
+
+
+@njit(cache=True)
+def _hyoid_tissue(kernel, hyoid, H6, HK6, HD6):
+    """The passive tissue holding a mobile hyoid: a spring-damper to its rest pose (position
+    and rotation vector), whose preload carries the hyoid's weight (gravity and preload
+    cancel and are both left out)."""
+    kt, ct, kr, cr = (kernel.hyoid_tissue[0], kernel.hyoid_tissue[1], kernel.hyoid_tissue[2],
+                      kernel.hyoid_tissue[3])
+    qw, qx, qy, qz = hyoid[3], hyoid[4], hyoid[5], hyoid[6]
+    sn = math.sqrt(qx * qx + qy * qy + qz * qz)
+    scale = 2.0 if sn < 1e-12 else 2.0 * math.atan2(sn, qw) / sn
+    theta = (scale * qx, scale * qy, scale * qz)
+    for k in range(3):
+        H6[k] -= kt * (hyoid[k] - kernel.hyoid_rest[k]) + ct * hyoid[7 + k]
+        H6[3 + k] -= kr * theta[k] + cr * hyoid[10 + k]
+        HK6[k, k] -= kt
+        HD6[k, k] -= ct
+        HK6[3 + k, 3 + k] -= kr
+        HD6[3 + k, 3 + k] -= cr
+
+
+@njit(cache=True)
+def evaluate(kernel, p, R, v, w, a, hyoid, F6, K6, D6, H6, HK6, HD6, muscle_force,
+             muscle_active, muscle_passive, muscle_length, muscle_wrench, muscle_gain,
+             profile_force, wall_force, ligament_force, gap_out):
+    """Fill the mandible's wrench about its centre of mass ``F6`` [N, N m] (gravity included,
+    gyroscopic term excluded), its stiffness ``K6`` and damping ``D6``, the same for the hyoid
+    (``H6``, ``HK6``, ``HD6``: its own muscles, the suprahyoids' pull and, when mobile, its
+    tissue), the force of every element [N], each muscle's unit wrench on the mandible
+    ``muscle_wrench`` (n, 6; zero for the hyoid's own muscles) and active force per unit
+    activation ``muscle_gain`` [N] at its present length and velocity, and the gaps of the
+    contacts then the walls [m] (negative = overlap)."""
     F6[:] = 0.0
     K6[:, :] = 0.0
     D6[:, :] = 0.0
+    H6[:] = 0.0
+    HK6[:, :] = 0.0
+    HD6[:, :] = 0.0
     F6[2] -= kernel.mass * kernel.gravity
-    hw, vmax, curv, fecc = (kernel.muscle_constants[0], kernel.muscle_constants[1],
-                            kernel.muscle_constants[2], kernel.muscle_constants[3])
+    mobile = kernel.hyoid_mobile
+    if mobile:
+        _hyoid_tissue(kernel, hyoid, H6, HK6, HD6)
+    ph = hyoid[0:3]
+    Rh = quat_to_matrix(hyoid[3:7])
+    vh = hyoid[7:10]
+    wh = hyoid[10:13]
     r = np.empty(3)
     u = np.empty(3)
     e = np.empty(3)
     g = np.empty(6)
+    rh = np.empty(3)
+    uh = np.empty(3)
     for i in range(kernel.muscle_origin.shape[0]):
-        length = _line(R, p, v, w, kernel.muscle_insertion[i], kernel.muscle_origin[i], r, u, e)
-        ldot = -(e[0] * u[0] + e[1] * u[1] + e[2] * u[2])
-        lopt = kernel.muscle_optimal_length[i]
-        lmax = kernel.muscle_max_length[i]
-        frac = kernel.muscle_passive_fraction[i]
-        tr = kernel.muscle_tendon_ratio[i]
-        fibre = (1.0 - tr) * lopt
-        lf = (length - tr * lopt) / fibre
-        vf = ldot / (fibre * vmax)
-        fmax = kernel.muscle_max_force[i]
-        fl = active_force_length(lf, hw)
-        fv = force_velocity(vf, curv, fecc)
-        gain = fmax * fl * fv
-        active = a[i] * gain
-        passive = fmax * passive_force_length(length, lopt, lmax, frac)
-        df_dl = fmax * (a[i] * active_force_length_slope(lf, hw) * fv / fibre
-                        + passive_force_length_slope(length, lopt, lmax, frac))
-        df_dldot = fmax * a[i] * fl * force_velocity_slope(vf, curv, fecc) / (fibre * vmax)
-        # moving the insertion along e shortens the muscle: d(length) = -d(x . e)
-        _accumulate(r, e, active + passive, -max(df_dl, 0.0), -df_dldot, F6, K6, D6, g)
-        muscle_wrench[i, :] = g
+        if kernel.muscle_on_hyoid[i]:
+            # the hyoid's own muscles: a fixed origin pulling a hyoid point
+            length = _line(Rh, ph, vh, wh, kernel.muscle_insertion[i], kernel.muscle_origin[i],
+                           rh, uh, e)
+            ldot = -(e[0] * uh[0] + e[1] * uh[1] + e[2] * uh[2])
+            active, passive, gain, df_dl, df_dldot = _muscle(kernel, i, length, ldot, a[i])
+            _accumulate(rh, e, active + passive, -max(df_dl, 0.0), -df_dldot, H6, HK6, HD6, g)
+            muscle_wrench[i, :] = 0.0
+        else:
+            moving = mobile and kernel.muscle_from_hyoid[i]
+            if moving:  # a suprahyoid pulling from the moving hyoid
+                xo = _point(Rh, ph, vh, wh, kernel.muscle_hyoid_origin[i], rh, uh)
+                origin = np.array(xo)
+            else:
+                origin = kernel.muscle_origin[i]
+            length = _line(R, p, v, w, kernel.muscle_insertion[i], origin, r, u, e)
+            ldot = -(e[0] * u[0] + e[1] * u[1] + e[2] * u[2])
+            if moving:
+                ldot += e[0] * uh[0] + e[1] * uh[1] + e[2] * uh[2]
+            active, passive, gain, df_dl, df_dldot = _muscle(kernel, i, length, ldot, a[i])
+            # moving the insertion along e shortens the muscle: d(length) = -d(x . e)
+            _accumulate(r, e, active + passive, -max(df_dl, 0.0), -df_dldot, F6, K6, D6, g)
+            muscle_wrench[i, :] = g
+            if moving:  # the same force pulls the hyoid toward the mandible
+                _accumulate(rh, -e, active + passive, -max(df_dl, 0.0), -df_dldot, H6, HK6,
+                            HD6, np.empty(6))
         muscle_gain[i] = gain
         muscle_force[i] = active + passive
         muscle_active[i] = active
@@ -237,12 +313,10 @@ def _solve_spd6(A, b):
 
 
 @njit(cache=True)
-def integrate(kernel, p, q, v, w, a, excitation, dt, F6, K6, D6):
-    """Advance the state in place by one linearly implicit step of ``dt`` [s] from the wrench,
-    stiffness and damping that :func:`evaluate` left in ``F6``, ``K6``, ``D6`` at this state
-    (``F6`` is modified), with the given excitations held."""
+def _step_body(mass, inertia_body, p, q, v, w, dt, F6, K6, D6):
+    """One linearly implicit step of one rigid body, in place (``F6`` is modified)."""
     R = quat_to_matrix(q)
-    inertia = R @ kernel.inertia_body @ R.T
+    inertia = R @ inertia_body @ R.T
     Iw = inertia @ w
     F6[3] -= w[1] * Iw[2] - w[2] * Iw[1]
     F6[4] -= w[2] * Iw[0] - w[0] * Iw[2]
@@ -256,7 +330,7 @@ def integrate(kernel, p, q, v, w, a, excitation, dt, F6, K6, D6):
             kv += K6[i, j] * (v[j] if j < 3 else w[j - 3])
         rhs[i] = dt * (F6[i] + dt * kv)
     for i in range(3):
-        A[i, i] += kernel.mass
+        A[i, i] += mass
         for j in range(3):
             A[3 + i, 3 + j] += inertia[i, j]
     dV = _solve_spd6(A, rhs)
@@ -265,14 +339,25 @@ def integrate(kernel, p, q, v, w, a, excitation, dt, F6, K6, D6):
         w[k] += dV[3 + k]
         p[k] += dt * v[k]
     q[:] = quat_integrate(q, w, dt)
+
+
+@njit(cache=True)
+def integrate(kernel, p, q, v, w, a, hyoid, excitation, dt, F6, K6, D6, H6, HK6, HD6):
+    """Advance the state in place by one linearly implicit step of ``dt`` [s] from the wrenches,
+    stiffnesses and dampings that :func:`evaluate` left at this state (``F6``, ``H6`` are
+    modified), with the given excitations held. The hyoid moves only when mobile."""
+    _step_body(kernel.mass, kernel.inertia_body, p, q, v, w, dt, F6, K6, D6)
+    if kernel.hyoid_mobile:
+        _step_body(kernel.hyoid_mass, kernel.hyoid_inertia_body, hyoid[0:3], hyoid[3:7],
+                   hyoid[7:10], hyoid[10:13], dt, H6, HK6, HD6)
     tau_a, tau_d = kernel.muscle_constants[4], kernel.muscle_constants[5]
     for i in range(a.shape[0]):
         a[i] = activation_step(a[i], excitation[i], dt, tau_a, tau_d)
 
 
 @njit(cache=True)
-def advance(kernel, p, q, v, w, a, excitation, dt, n_steps, evaluated, F6, K6, D6,
-            muscle_force, muscle_active, muscle_passive, muscle_length, muscle_wrench,
+def advance(kernel, p, q, v, w, a, hyoid, excitation, dt, n_steps, evaluated, F6, K6, D6, H6,
+            HK6, HD6, muscle_force, muscle_active, muscle_passive, muscle_length, muscle_wrench,
             muscle_gain, profile_force, wall_force, ligament_force, gap):
     """``n_steps`` steps of ``dt`` [s] (:func:`evaluate` then :func:`integrate` each), the
     excitations held. With ``evaluated`` the outputs already hold the evaluation at the present
@@ -281,7 +366,7 @@ def advance(kernel, p, q, v, w, a, excitation, dt, n_steps, evaluated, F6, K6, D
     than evaluating them."""
     for k in range(n_steps):
         if k > 0 or not evaluated:
-            evaluate(kernel, p, quat_to_matrix(q), v, w, a, F6, K6, D6, muscle_force,
-                     muscle_active, muscle_passive, muscle_length, muscle_wrench, muscle_gain,
-                     profile_force, wall_force, ligament_force, gap)
-        integrate(kernel, p, q, v, w, a, excitation, dt, F6, K6, D6)
+            evaluate(kernel, p, quat_to_matrix(q), v, w, a, hyoid, F6, K6, D6, H6, HK6, HD6,
+                     muscle_force, muscle_active, muscle_passive, muscle_length, muscle_wrench,
+                     muscle_gain, profile_force, wall_force, ligament_force, gap)
+        integrate(kernel, p, q, v, w, a, hyoid, excitation, dt, F6, K6, D6, H6, HK6, HD6)

@@ -5,7 +5,8 @@
 >>> out = jaw.advance(state, excitation, duration_s=0.1)   # returns a Sample of outputs
 
 Frames: the skull frame (x anterior, y left, z superior) is the world; the mandible frame
-coincides with it at the closed position, with its origin at the centre of mass.
+(and the hyoid's) coincides with it at the closed position, with its origin at the body's
+centre of mass.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..config import JawConfig
+from ..config import HyoidMode, JawConfig
 from .dynamics import Kernel, advance, evaluate
 from .rigid import orientation_angles, quat_to_matrix
 
@@ -25,18 +26,20 @@ WALL_NAMES = ("condyle_left_medial", "condyle_left_lateral", "condyle_right_medi
 
 @dataclass
 class State:
-    """Mandible state (SI, skull frame); arrays are updated in place by the integrator."""
+    """Mandible and hyoid state (SI, skull frame); arrays are updated in place by the
+    integrator. ``hyoid`` packs the hyoid's (p, q, v, w), constant when it is fixed."""
 
     p: np.ndarray
     q: np.ndarray
     v: np.ndarray
     w: np.ndarray
     a: np.ndarray
+    hyoid: np.ndarray
     t: float = 0.0
 
     def copy(self) -> "State":
         return State(self.p.copy(), self.q.copy(), self.v.copy(), self.w.copy(), self.a.copy(),
-                     self.t)
+                     self.hyoid.copy(), self.t)
 
 
 @dataclass
@@ -48,6 +51,9 @@ class Outputs:
     F6: np.ndarray = field(init=False)
     K6: np.ndarray = field(init=False)
     D6: np.ndarray = field(init=False)
+    H6: np.ndarray = field(init=False)  # the hyoid's wrench, stiffness and damping
+    HK6: np.ndarray = field(init=False)
+    HD6: np.ndarray = field(init=False)
     muscle_force: np.ndarray = field(init=False)
     muscle_active: np.ndarray = field(init=False)
     muscle_passive: np.ndarray = field(init=False)
@@ -63,6 +69,9 @@ class Outputs:
         self.F6 = np.zeros(6)
         self.K6 = np.zeros((6, 6))
         self.D6 = np.zeros((6, 6))
+        self.H6 = np.zeros(6)
+        self.HK6 = np.zeros((6, 6))
+        self.HD6 = np.zeros((6, 6))
         self.muscle_force = np.zeros(self.n_muscles)
         self.muscle_active = np.zeros(self.n_muscles)
         self.muscle_passive = np.zeros(self.n_muscles)
@@ -75,7 +84,7 @@ class Outputs:
         self.gap = np.zeros(len(CONTACT_NAMES) + len(WALL_NAMES))
 
     def args(self) -> tuple:
-        return (self.F6, self.K6, self.D6, self.muscle_force, self.muscle_active,
+        return (self.F6, self.K6, self.D6, self.H6, self.HK6, self.HD6, self.muscle_force, self.muscle_active,
                 self.muscle_passive, self.muscle_length, self.muscle_wrench, self.muscle_gain,
                 self.contact_force, self.wall_force,
                 self.ligament_force, self.gap)
@@ -113,6 +122,11 @@ def build_kernel(cfg: JawConfig) -> Kernel:
                          c + side * np.array([0, cfg.lateral_clearance_m, 0])]
         walls_normal += [np.array([0.0, side, 0.0]), np.array([0.0, -side, 0.0])]
     lig = cfg.ligaments
+    hy = cfg.hyoid
+    mobile = cfg.hyoid_mode is HyoidMode.MOBILE
+    hyoid_com = np.array(hy.centre_of_mass_m) if hy else np.zeros(3)
+    on_hyoid = np.array([m.insertion_body == "hyoid" for m in ms], dtype=bool)
+    from_hyoid = np.array([mobile and m.origin_body == "hyoid" for m in ms], dtype=bool)
 
     def arr(x, shape=(0, 3)):
         a = np.array(x, dtype=float)
@@ -123,7 +137,12 @@ def build_kernel(cfg: JawConfig) -> Kernel:
         gravity=cfg.simulation.gravity_m_per_s2,
         inertia_body=np.array(cfg.inertia_kg_m2),
         muscle_origin=arr([m.origin_m for m in ms]),
-        muscle_insertion=arr([m.insertion_m for m in ms]) - com,
+        muscle_insertion=arr([m.insertion_m for m in ms])
+        - np.where(on_hyoid[:, None], hyoid_com, com),
+        muscle_on_hyoid=on_hyoid,
+        muscle_from_hyoid=from_hyoid,
+        muscle_hyoid_origin=np.where(from_hyoid[:, None],
+                                     arr([m.origin_m for m in ms]) - hyoid_com, 0.0),
         muscle_max_force=arr([m.max_force_n for m in ms], (0,)),
         muscle_optimal_length=arr([m.optimal_length_m for m in ms], (0,)),
         muscle_tendon_ratio=arr([m.tendon_ratio for m in ms], (0,)),
@@ -149,6 +168,11 @@ def build_kernel(cfg: JawConfig) -> Kernel:
         ligament_toe_strain=arr([g.toe_strain for g in lig], (0,)),
         ligament_stiffness=arr([g.stiffness_n_per_strain for g in lig], (0,)),
         ligament_damping=arr([g.damping_n_s_per_m for g in lig], (0,)),
+        hyoid_mobile=mobile,
+        hyoid_mass=hy.mass_kg if hy else 0.0,
+        hyoid_inertia_body=np.array(hy.inertia_kg_m2) if hy else np.eye(3),
+        hyoid_rest=hyoid_com,
+        hyoid_tissue=np.array(hy.tissue if hy else (0.0,) * 4, dtype=float),
     )
 
 
@@ -160,6 +184,7 @@ class Sample:
     incisor: np.ndarray
     condyle_left: np.ndarray
     condyle_right: np.ndarray
+    hyoid: np.ndarray  # centre of mass (the rest point when fixed)
     angles: tuple[float, float, float]  # azimuth, elevation, roll
     activation: np.ndarray
     muscle_length: np.ndarray
@@ -187,13 +212,20 @@ class JawModel:
         groups = set(config.tone_muscles)
         self.tone = np.array([config.tone_activation if m.group in groups else 0.0
                               for m in config.muscles])
+        hy = config.hyoid
+        #: (followers, leaders) muscle indices per side of the hyoid synergy
+        self.synergy = [] if hy is None else [
+            (self.indices(*hy.synergy_followers, side=s), self.indices(*hy.synergy_leaders, side=s))
+            for s in ("left", "right")]
         self._rest: State | None = None
 
     # -- states -------------------------------------------------------------------------------
     def closed_state(self, activation: np.ndarray | None = None) -> State:
         """The config's closed position, at rest, with the given (default: tone) activation."""
         a = self.tone.copy() if activation is None else np.array(activation, dtype=float)
-        return State(self.com_rest.copy(), np.array([1.0, 0, 0, 0]), np.zeros(3), np.zeros(3), a)
+        hyoid = np.concatenate([self.kernel.hyoid_rest, (1.0, 0, 0, 0), np.zeros(6)])
+        return State(self.com_rest.copy(), np.array([1.0, 0, 0, 0]), np.zeros(3), np.zeros(3), a,
+                     hyoid)
 
     def rest_state(self) -> State:
         """The closed position settled under gravity and resting tone (the start of every
@@ -203,6 +235,7 @@ class JawModel:
             self.advance(s, self.tone, self.config.simulation.settle_time_s)
             s.v[:] = 0.0
             s.w[:] = 0.0
+            s.hyoid[7:] = 0.0
             s.t = 0.0
             self._rest = s
         return self._rest.copy()
@@ -215,8 +248,8 @@ class JawModel:
         out = outputs or Outputs(self.n_muscles, len(self.ligament_names))
         u = np.clip(np.asarray(excitation, dtype=float), 0.0, 1.0)
         n = int(round(duration_s / dt))
-        advance(self.kernel, state.p, state.q, state.v, state.w, state.a, u, dt, n, False,
-                *out.args())
+        advance(self.kernel, state.p, state.q, state.v, state.w, state.a, state.hyoid, u, dt, n,
+                False, *out.args())
         state.t += n * dt
         return out
 
@@ -224,12 +257,13 @@ class JawModel:
         """All outputs at ``state`` (forces evaluated there)."""
         out = Outputs(self.n_muscles, len(self.ligament_names))
         R = quat_to_matrix(state.q)
-        evaluate(self.kernel, state.p, R, state.v, state.w, state.a, *out.args())
+        evaluate(self.kernel, state.p, R, state.v, state.w, state.a, state.hyoid, *out.args())
         return Sample(
             t=state.t,
             incisor=state.p + R @ self.incisor_body,
             condyle_left=state.p + R @ self.condyle_body[0],
             condyle_right=state.p + R @ self.condyle_body[1],
+            hyoid=state.hyoid[:3].copy(),
             angles=orientation_angles(R),
             activation=state.a.copy(),
             muscle_length=out.muscle_length.copy(),

@@ -1,0 +1,159 @@
+"""The mobile hyoid: rest, the pull of the suprahyoids, Newton's third law, the wide opening,
+symmetry, the fixed setting reproducing the fixed-hyoid model, and what a config must hold."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from envelope.border import run_border
+from envelope.config import ConfigError, parse_config, read_toml
+from envelope.model.dynamics import evaluate
+from envelope.model.jaw import JawModel, Outputs
+from envelope.model.rigid import quat_to_matrix
+from envelope.simulate import simulate
+
+from conftest import DEFAULT_TOML, ROOT
+
+MOBILE_TOML = ROOT / "configs" / "mobile_hyoid.toml"
+SUPRAHYOIDS = ("anterior_digastric", "geniohyoid", "anterior_mylohyoid", "posterior_mylohyoid")
+DEPRESSORS = ("thyrohyoid", "sternohyoid", "omohyoid")
+
+
+def _config(**changes):
+    raw = read_toml(MOBILE_TOML)
+    for dotted, value in changes.items():
+        table, key = dotted.split("__")
+        raw[table][key] = value
+    return parse_config(raw, str(MOBILE_TOML))
+
+
+@pytest.fixture(scope="module")
+def mobile() -> JawModel:
+    return JawModel(_config())
+
+
+@pytest.fixture(scope="module")
+def mobile_border(mobile):
+    return run_border(mobile)
+
+
+@pytest.fixture(scope="module")
+def fixed_border(jaw):
+    return run_border(jaw)
+
+
+def test_mobile_hyoid_stays_put_at_rest(mobile):
+    """Resting tone, gravity, the tissue's preload: the hyoid moves < 0.2 mm over 0.5 s (the
+    issue's bound; measured 4e-10 mm) and settling from the closed pose moves it < 0.2 mm."""
+    s = mobile.rest_state()
+    assert np.linalg.norm(s.hyoid[:3] - mobile.kernel.hyoid_rest) < 0.2e-3
+    h0 = s.hyoid[:3].copy()
+    mobile.advance(s, mobile.tone, 0.5)
+    assert np.linalg.norm(s.hyoid[:3] - h0) < 0.2e-3
+    assert np.linalg.norm(s.hyoid[7:]) < 1e-6  # and is at rest
+
+
+def test_suprahyoids_alone_lift_the_hyoid_toward_the_mandible(mobile):
+    s = mobile.rest_state()
+    chin = mobile.kernel.muscle_insertion[mobile.indices(*SUPRAHYOIDS)] + mobile.com_rest
+
+    def gap(state):
+        R = quat_to_matrix(state.q)
+        return np.linalg.norm((state.p + chin @ R.T).mean(axis=0) - state.hyoid[:3])
+
+    u = np.zeros(mobile.n_muscles)
+    u[mobile.indices(*SUPRAHYOIDS)] = 1.0
+    before = gap(s)
+    z0 = s.hyoid[2]
+    mobile.advance(s, u, 0.05)
+    assert s.hyoid[2] - z0 > 1e-3  # rises more than 1 mm
+    assert gap(s) < before - 1e-3  # toward the mandible
+
+
+def test_a_suprahyoid_pulls_both_bodies_equally_and_oppositely(mobile):
+    """Newton's third law across the two bodies: activating the suprahyoids changes the
+    hyoid's force by minus the mandible's (the tissue and everything else cancel)."""
+    s = mobile.rest_state()
+    s.p[2] -= 5e-3  # an open-ish pose, not at rest
+    R = quat_to_matrix(s.q)
+    a = np.zeros(mobile.n_muscles)
+    outs = []
+    for level in (0.0, 0.7):
+        a[mobile.indices(*SUPRAHYOIDS)] = level
+        out = Outputs(mobile.n_muscles, len(mobile.ligament_names))
+        evaluate(mobile.kernel, s.p, R, s.v, s.w, a, s.hyoid, *out.args())
+        outs.append((out.F6.copy(), out.H6.copy()))
+    d_mandible = outs[1][0][:3] - outs[0][0][:3]
+    d_hyoid = outs[1][1][:3] - outs[0][1][:3]
+    assert np.linalg.norm(d_mandible) > 10.0
+    np.testing.assert_allclose(d_hyoid, -d_mandible, rtol=1e-12, atol=1e-9)
+
+
+def test_mobile_hyoid_opens_wider_and_the_hyoid_descends_and_retreats(mobile_border,
+                                                                      fixed_border):
+    fixed = -fixed_border["opening"].final_displacement[2] * 1000
+    m = mobile_border["opening"]
+    wide = -m.final_displacement[2] * 1000
+    assert wide > 1.3 * fixed  # measured 45.4 vs 30.2 mm
+    dh = (m.hyoid[-1] - m.rest_hyoid) * 1000
+    assert dh[0] < -2.0 and dh[2] < -2.0  # down and back, as in life
+    assert abs(dh[1]) < 0.1  # a symmetric movement keeps the hyoid in the midline
+
+
+def test_mobile_lateral_borders_are_mirror_images(mobile_border):
+    left, right = mobile_border["laterodeviation_left"], mobile_border["laterodeviation_right"]
+    flip = np.array([1.0, -1.0, 1.0])
+    np.testing.assert_allclose(left.final_displacement * flip, right.final_displacement,
+                               atol=1e-7)
+    np.testing.assert_allclose((left.hyoid[-1] - left.rest_hyoid) * flip,
+                               right.hyoid[-1] - right.rest_hyoid, atol=1e-7)
+
+
+def test_mobile_opening_converges_with_the_time_step(mobile_border):
+    """Halving the 0.1 ms step moves the end of the opening border by < 0.5 mm (0.2 mm)."""
+    fine = JawModel(_config(simulation__time_step_s=5e-5))
+    m = simulate(fine, np.array([0.0, 0.0, -0.06]))
+    d = np.linalg.norm(m.final_displacement - mobile_border["opening"].final_displacement)
+    assert d < 0.5e-3
+
+
+def test_fixed_setting_reproduces_the_fixed_hyoid_model(jaw, fixed_border):
+    """The mobile config with hyoid = 'fixed' (its hyoid muscles then pull on a fixed bone)
+    gives exactly the default config's movements."""
+    fixed = JawModel(_config(model__hyoid="fixed"))
+    shared = [fixed.muscle_names.index(n) for n in jaw.muscle_names]
+    for name, goal in (("opening", (0, 0, -60)), ("laterodeviation_left", (0, 60, 0))):
+        a, b = fixed_border[name], simulate(fixed, np.array(goal) / 1000)
+        np.testing.assert_array_equal(a.incisor, b.incisor)
+        np.testing.assert_array_equal(a.activation, b.activation[:, shared])
+        assert np.all(b.hyoid == b.rest_hyoid)
+    feasible = np.array([-4.0, 7.0, -16.0]) / 1000
+    np.testing.assert_array_equal(simulate(jaw, feasible).incisor,
+                                  simulate(fixed, feasible).incisor)
+
+
+def _without(raw, groups):
+    raw = copy.deepcopy(raw)
+    raw["muscles"] = [m for m in raw["muscles"] if m["name"].rsplit("_", 1)[0] not in groups]
+    return raw
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda r: {k: v for k, v in r.items() if k != "hyoid"}, "[hyoid] table"),
+    (lambda r: _without(r, DEPRESSORS), "infrahyoid depressors"),
+    (lambda r: _without(r, ("posterior_digastric", "stylohyoid")), "suspending muscles"),
+    (lambda r: {**r, "hyoid": {**r["hyoid"], "synergy_followers": ["sternohyoids"]}},
+     "did you mean sternohyoid"),
+])
+def test_a_mobile_hyoid_without_what_it_needs_is_refused(edit, words):
+    with pytest.raises(ConfigError) as exc:
+        parse_config(edit(read_toml(MOBILE_TOML)), "mobile.toml")
+    assert words in str(exc.value) and "mobile.toml" in str(exc.value)
+
+
+def test_default_config_has_a_fixed_hyoid_and_no_hyoid_body():
+    cfg = parse_config(read_toml(DEFAULT_TOML), str(DEFAULT_TOML))
+    assert cfg.hyoid is None and cfg.hyoid_mode.value == "fixed"
