@@ -1,0 +1,247 @@
+"""report.html of a result folder: self-contained, figures and tables, clear errors for bad
+folders, and the 3-D view drawn by a headless Chromium."""
+
+import base64
+import csv
+import json
+import shutil
+import subprocess
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import trimesh
+from matplotlib import image
+
+from envelope.cli import main
+from envelope.html_report import ReportError, write_report
+
+BROWSERS = ("chromium", "chromium-browser", "google-chrome")
+
+
+class Page(HTMLParser):
+    """What the tests read from a page: src/href values, tables (cell texts and header
+    tooltips, by table id), the viewer canvas's attributes and the scripts' text (by id)."""
+
+    def __init__(self, text: str):
+        super().__init__()
+        self.refs, self.tables, self.tips, self.scripts = [], {}, {}, {}
+        self.canvas = None
+        self._table = self._row = self._cell = self._script = None
+        self.feed(text)
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        self.refs += [(tag, v) for k, v in attrs if k in ("src", "href")]
+        if tag == "table":
+            self._table = a.get("id", f"#{len(self.tables)}")
+            self.tables[self._table], self.tips[self._table] = [], {}
+        elif tag == "tr" and self._table:
+            self._row = []
+            self.tables[self._table].append(self._row)
+        elif tag in ("th", "td") and self._row is not None:
+            self._cell, self._title = [], a.get("title")
+        elif tag == "canvas" and a.get("id") == "envelope-view":
+            self.canvas = a
+        elif tag == "script":
+            self._script = a.get("id", "")
+            self.scripts[self._script] = ""
+
+    def handle_endtag(self, tag):
+        if tag in ("th", "td") and self._cell is not None:
+            text = "".join(self._cell)
+            self._row.append(text)
+            if tag == "th" and self._title:
+                self.tips[self._table][text] = self._title
+            self._cell = None
+        elif tag == "tr":
+            self._row = None
+        elif tag == "table":
+            self._table = None
+        elif tag == "script":
+            self._script = None
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell.append(data)
+        if self._script is not None:
+            self.scripts[self._script] += data
+
+
+@pytest.fixture(scope="module")
+def result(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("report") / "run"
+    assert main(["run", "--config", "configs/default.toml", "--directions", "24",
+                 "--duration", "0.2", "--workers", "1", "--out", str(out)]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def report(result) -> Path:
+    path = write_report(result)
+    assert path == result / "report.html"
+    return path
+
+
+@pytest.fixture(scope="module")
+def page(report) -> Page:
+    return Page(report.read_text(encoding="utf-8"))
+
+
+def test_page_is_self_contained_with_every_figure_embedded(result, report, page):
+    text = report.read_text(encoding="utf-8")
+    assert "<link" not in text and "@import" not in text and "url(" not in text
+    assert page.refs and all(v.startswith("data:") for _, v in page.refs), \
+        [v[:60] for _, v in page.refs if not v.startswith("data:")]
+    figures = {p.with_suffix("") for sub in (result, result / "border")
+               for p in sub.iterdir() if p.suffix in (".png", ".svg")}
+    images = [v for tag, v in page.refs if tag == "img"]
+    assert len(figures) == 6 and len(images) == len(figures)  # posselt + five border bars
+    for uri in images:
+        head, data = uri.split(",", 1)
+        raw = base64.b64decode(data)
+        assert (head == "data:image/svg+xml;base64" and b"<svg" in raw[:2000]) or \
+            (head == "data:image/png;base64" and raw.startswith(b"\x89PNG"))
+
+
+def test_tables_hold_every_csv_with_the_metrics_values(result, page):
+    metrics = page.tables["table-metrics"]
+    with open(result / "metrics.csv", newline="") as f:
+        assert metrics == list(csv.reader(f))  # header and values as written
+    values = pd.read_csv(result / "metrics.csv").set_index("source")
+    row = dict(zip(metrics[0], next(r for r in metrics if r[0] == "envelope_alpha")))
+    assert float(row["volume_cm3"]) == pytest.approx(values.loc["envelope_alpha", "volume_cm3"])
+    assert len(page.tables["table-endpoints"]) == 1 + 24
+    assert len(page.tables["table-border-border"]) == 1 + 5
+    descriptions = json.loads((result / "metrics.columns.json").read_text())["columns"]
+    assert page.tips["table-metrics"]["volume_cm3"] == descriptions["volume_cm3"]
+
+
+def test_manifest_summary_names_config_hash_settings_versions_and_dates(result, page):
+    manifest = json.loads((result / "manifest.json").read_text())
+    shown = dict(page.tables["manifest"])
+    assert shown["config_name"] == manifest["config_name"] == "default"
+    assert shown["config_hash"] == manifest["config_hash"]
+    assert shown["settings.directions"] == "24" and shown["settings.duration_s"] == "0.2"
+    assert shown["versions.numpy"] == np.__version__
+    assert shown["started"] == manifest["started"] and shown["finished"] == manifest["finished"]
+
+
+def test_viewer_data_holds_the_envelope_mesh_and_stopping_points(result, page):
+    data = json.loads(page.scripts["envelope-data"])
+    first = data["meshes"][0]
+    assert first["name"] == "envelope.stl = envelope_alpha.stl"  # the copy is shown once
+    assert [m["name"] for m in data["meshes"]] == [first["name"], "envelope_convex.stl"]
+    stl = trimesh.load_mesh(result / "envelope.stl")
+    vertices = np.reshape(first["vertices"], (-1, 3))
+    faces = np.reshape(first["faces"], (-1, 3))
+    assert first["triangles"] == len(faces) == len(stl.faces) and first["closed"]
+    assert np.array_equal(vertices, np.round(vertices, 2))
+    # the same triangles as the file, to the 0.01 mm rounding
+    assert np.allclose(np.sort(vertices[faces].reshape(-1, 3), axis=0),
+                       np.sort(stl.vertices[stl.faces].reshape(-1, 3), axis=0), atol=0.006)
+    endpoints = pd.read_csv(result / "endpoints.csv")
+    assert sum(len(g["xyz"]) // 3 for g in data["points"]) == len(endpoints)
+    assert {g["status"] for g in data["points"]} == set(endpoints["status"])
+    assert data["axes"] == ["x anterior", "y left", "z superior"]
+
+
+def test_any_folder_with_tables_or_a_manifest_renders_without_the_viewer(result, tmp_path):
+    folder = tmp_path / "comparison"
+    (folder / "border").mkdir(parents=True)
+    pd.DataFrame({"config": ["a", "b"], "volume_cm3": [1.5, 2.25],
+                  "what_limited": ["teeth", "joint"]}).to_csv(folder / "comparison.csv",
+                                                              index=False)
+    shutil.copy(result / "posselt.png", folder / "volumes.png")
+    shutil.copy(result / "border" / "bars_opening.svg", folder / "border" / "bars.svg")
+    page = Page(write_report(folder).read_text(encoding="utf-8"))
+    assert page.canvas is None and "envelope-data" not in page.scripts
+    assert page.tables["table-comparison"] == [["config", "volume_cm3", "what_limited"],
+                                               ["a", "1.5", "teeth"], ["b", "2.25", "joint"]]
+    assert page.tips["table-comparison"] == {}  # no columns.json: no tooltips
+    assert [v.split(";")[0] for t, v in page.refs if t == "img"] == ["data:image/png",
+                                                                      "data:image/svg+xml"]
+
+
+def _folder(tmp_path: Path, files: dict[str, bytes]) -> Path:
+    folder = tmp_path / "res"
+    folder.mkdir()
+    for name, data in files.items():
+        (folder / name).write_bytes(data)
+    return folder
+
+
+@pytest.mark.parametrize("files, words", [
+    (None, ["no such folder"]),
+    ({}, ["no manifest.json and no CSV"]),
+    ({"envelope.stl": b"x" * 84, "posselt.png": b"\x89PNG"}, ["no manifest.json and no CSV"]),
+    ({"manifest.json": b"{not json"}, ["manifest.json", "JSON"]),
+    ({"manifest.json": b"[1, 2]"}, ["manifest.json", "JSON object"]),
+    ({"sweep.csv": b"a,b\n1,2\n", "envelope.stl": b"\0" * 80 + b"\5\0\0\0" + b"\0" * 60},
+     ["envelope.stl", "binary STL", "5 triangles"]),
+    ({"sweep.csv": b"a,b\n1,2\n", "envelope.stl": b"\0" * 84}, ["envelope.stl", "no triangles"]),
+    ({"sweep.csv": b"a\n\xff\xfe\n"}, ["sweep.csv", "CSV"]),
+    ({"sweep.csv": b"a\n1\n", "sweep.columns.json": b"{"}, ["sweep.columns.json", "JSON"]),
+])
+def test_bad_folders_are_refused_naming_the_folder_and_what_is_wrong(tmp_path, files, words):
+    folder = tmp_path / "missing" if files is None else _folder(tmp_path, files)
+    with pytest.raises(ReportError) as err:
+        write_report(folder)
+    assert isinstance(err.value, ValueError)
+    message = str(err.value)
+    assert str(folder) in message and all(w in message for w in words), message
+    assert not (folder / "report.html").exists()
+
+
+# -- in a real browser ------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def browser() -> str:
+    for name in BROWSERS:
+        path = shutil.which(name)
+        if path:
+            return path
+    pytest.skip(f"no Chromium installed: none of {', '.join(BROWSERS)} is on PATH "
+                "(.ci/run installs Debian's chromium where apt-get is available)")
+
+
+def _chromium(browser: str, tmp_path: Path, url: str, *args: str) -> str:
+    """Run headless Chromium on ``url`` and return its stdout."""
+    cmd = [browser, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
+           "--disable-dev-shm-usage", "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}",
+           "--virtual-time-budget=5000", *args, url]
+    done = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0, f"{' '.join(cmd)}: exit {done.returncode}, {done.stderr[-2000:]}"
+    return done.stdout
+
+
+# "" lets the page choose (WebGL where Chromium offers it); canvas2d is its fallback.
+RENDERERS = [("", {"webgl", "canvas2d"}), ("?renderer=canvas2d", {"canvas2d"})]
+
+
+@pytest.mark.parametrize("query, renderers", RENDERERS)
+def test_chromium_draws_the_3d_view(browser, report, page, tmp_path, query, renderers):
+    dom = _chromium(browser, tmp_path, report.as_uri() + query, "--dump-dom")
+    canvas = Page(dom).canvas
+    assert canvas is not None, dom[-2000:]
+    data = json.loads(page.scripts["envelope-data"])
+    assert canvas.get("data-ready") == "1", canvas
+    assert int(canvas["data-triangles"]) == data["meshes"][0]["triangles"] > 0
+    assert int(canvas["data-points"]) == 24
+    assert canvas["data-renderer"] in renderers
+    if canvas["data-renderer"] == "canvas2d":
+        assert canvas.get("data-fallback"), "the fallback to canvas 2-D must say why"
+
+
+@pytest.mark.parametrize("query, renderers", RENDERERS)
+def test_chromium_screenshot_shows_the_shaded_mesh(browser, report, tmp_path, query, renderers):
+    shot = tmp_path / "shot.png"
+    _chromium(browser, tmp_path, report.as_uri() + query, "--window-size=1000,800",
+              f"--screenshot={shot}")
+    rgb = image.imread(shot)[..., :3]
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    # the bone-coloured mesh (red > green > blue at every shade) fills part of the first screen
+    mesh = (r > b + 0.05) & (g >= b) & (g <= r)
+    assert mesh.mean() > 0.01, f"only {mesh.mean():.2%} of the screenshot shows the mesh"
