@@ -93,7 +93,7 @@ def run_direction(raw: dict, path: str, settings: RunSettings, direction_id: int
     try:
         jaw = _jaw(raw, path)
         m = simulate(jaw, u * settings.goal_distance_mm / 1000.0, settings.duration_s)
-        row.update(endpoint_row(m))
+        row.update(endpoint_row(m, jaw.config.simulation.still_window_s))
         row.update(movement_limits(m, jaw.kernel))
     except Exception as exc:  # a failing movement is data, not the end of the run
         row.update(status=Status.DIVERGED.value, message=f"{type(exc).__name__}: {exc}")

@@ -76,8 +76,9 @@ def summary(m: Movement) -> dict:
     }
 
 
-def endpoint_row(m: Movement) -> dict:
-    """Where the movement ended: the row of ``endpoints.csv`` without the direction columns."""
+def endpoint_row(m: Movement, window_s: float) -> dict:
+    """Where the movement ended: the row of ``endpoints.csv`` without the direction columns;
+    ``window_s`` is the still window over which the end spread is measured."""
     row = {f"goal_{c}_mm": float(m.goal[i] * 1000.0) for i, c in enumerate("xyz")}
     for prefix, v in (("incisor", m.incisor[-1] - m.rest_incisor),
                       ("condyle_left", m.condyles[-1, 0] - m.rest_condyles[0]),
@@ -89,6 +90,7 @@ def endpoint_row(m: Movement) -> dict:
     row.update(status=m.status.value, message=m.message,
                distance_to_goal_mm=m.distance_to_goal * 1000.0,
                time_to_stop_s=m.time_within(1e-3),
+               end_spread_mm=m.end_spread(window_s) * 1000.0,
                total_muscle_force_n=float(m.muscle_force[-1].sum()),
                total_passive_force_n=float(m.muscle_passive[-1].sum()),
                muscles_at_upper_bound=";".join(
@@ -150,6 +152,9 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     (r"end_time_s", "time at which the movement ended, s"),
     (r"distance_to_goal_mm", "distance of the lower incisor from the goal at the end, mm"),
     (r"time_to_stop_s", "time after which the incisor stayed within 1 mm of its end point, s"),
+    (r"end_spread_mm", "largest distance of the incisor from its end point over the last still "
+                       "window (0.1 s): 0 when it came to rest, else how far it still hunted "
+                       "along the border, mm"),
     (r"total_muscle_force_n", "sum of all muscle forces at the end, N"),
     (r"total_passive_force_n", "sum of all passive muscle forces at the end, N"),
     (r"muscles_at_upper_bound", "muscles the controller drove to their 0.1 s upper activation"

@@ -80,6 +80,12 @@ class Movement:
             s[1:] = np.linalg.norm(np.diff(self.incisor, axis=0), axis=1) / np.diff(self.time)
         return s
 
+    def end_spread(self, window_s: float) -> float:
+        """Largest distance [m] of the incisor from its end point over the last ``window_s``:
+        zero for a jaw that came to rest, the amplitude of its hunting for one still moving."""
+        last = self.incisor[self.time >= self.time[-1] - window_s - 1e-12]
+        return float(np.max(np.linalg.norm(last - self.incisor[-1], axis=1)))
+
     def time_within(self, distance_m: float) -> float:
         """First time after which the incisor stays within ``distance_m`` of its final position."""
         d = np.linalg.norm(self.incisor - self.incisor[-1], axis=1)

@@ -97,7 +97,7 @@ def test_mobile_hyoid_opens_wider_and_the_hyoid_descends_and_retreats(mobile_bor
     fixed = -fixed_border["opening"].final_displacement[2] * 1000
     m = mobile_border["opening"]
     wide = -m.final_displacement[2] * 1000
-    assert wide > 1.3 * fixed  # measured 45.4 vs 30.2 mm
+    assert wide > 1.3 * fixed  # measured 40.6 vs 30.1 mm down
     dh = (m.hyoid[-1] - m.rest_hyoid) * 1000
     assert dh[0] < -2.0 and dh[2] < -2.0  # down and back, as in life
     assert abs(dh[1]) < 0.1  # a symmetric movement keeps the hyoid in the midline

@@ -300,6 +300,46 @@ def dynjaw_muscles(data: Path) -> list[dict]:
     return out
 
 
+#: forward condylar translation at which the posterior attachment becomes taut [mm]
+CAPSULE_TRAVEL_MM = 18.0
+#: its skull attachment behind the condyle centre [mm]
+CAPSULE_BEHIND_MM = 10.0
+
+
+def capsule_ligaments(condyles: dict[str, np.ndarray]) -> list[dict]:
+    """The posterior attachment of the condyle (retrodiscal lamina and capsule): a band from a
+    skull point behind the condyle centre, taut once the condyle has slid forward to the
+    eminence crest. Without it nothing stops the condyle beyond the eminence."""
+    prof = joint_profile()
+    drop = -float(np.interp(CAPSULE_TRAVEL_MM, prof["profile_anterior_mm"],
+                            prof["profile_height_mm"]))
+    slack = math.hypot(CAPSULE_BEHIND_MM + CAPSULE_TRAVEL_MM, drop)
+    out = []
+    for side, c in condyles.items():
+        c = np.asarray(c, dtype=float)
+        out.append({
+            "name": f"condylar_capsule_posterior_{side}",
+            "skull_mm": c - np.array([CAPSULE_BEHIND_MM, 0.0, 0.0]),
+            "mandible_mm": c,
+            "slack_length_mm": slack,
+            "toe_strain": 0.03,
+            "stiffness_n_per_strain": 2000.0,
+            "damping_n_s_per_m": 50.0,
+            "source": (
+                "modelling choice (not in the data): the posterior attachment of the disc-"
+                "condyle complex (superior retrodiscal lamina, capsule) as one band from a skull "
+                f"point {CAPSULE_BEHIND_MM:g} mm behind the condyle centre to the centre; slack "
+                f"= its length once the condyle has slid {CAPSULE_TRAVEL_MM:g} mm forward down "
+                f"the joint profile to the eminence crest ({slack:.2f} mm), so that the "
+                "condyle stops near the crest (maximal condylar translation in wide opening is "
+                "about 15-20 mm, textbook norms; without the band the condyles slid 45 mm "
+                "forward in wide-opening envelope directions, docs/model.md); toe strain and "
+                "stiffness as the TM ligament bands"
+            ),
+        })
+    return out
+
+
 def exosim_ligaments(data: Path, condyle_left: np.ndarray) -> list[dict]:
     """TM ligament bands of exosim, placed relative to the condyle point, mirrored right.
 
@@ -483,7 +523,8 @@ def build_default(data: Path, mobile: bool = False) -> str:
         parts.append(table("hyoid", hyoid_table(data)))
         muscles += hyoid_muscles(data)
     parts += [table("muscles", m, array=True) for m in muscles]
-    parts += [table("ligaments", g, array=True) for g in exosim_ligaments(data, cl)]
+    ligaments = exosim_ligaments(data, cl) + capsule_ligaments({"left": cl, "right": cr})
+    parts += [table("ligaments", g, array=True) for g in ligaments]
     return "\n".join(parts)
 
 
@@ -625,6 +666,7 @@ def build_cey(data: Path) -> str:
         table("simulation", simulation_table()),
     ]
     parts += [table("muscles", m, array=True) for m in muscles]
+    ligaments += capsule_ligaments(condyles)
     parts += [table("ligaments", g, array=True) for g in ligaments]
     return "\n".join(parts)
 
