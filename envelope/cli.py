@@ -1,4 +1,4 @@
-"""The ``envelope`` command: check, simulate, border, run.
+"""The ``envelope`` command: check, simulate, border, run, compare, sweep, report.
 
 Errors in the input (config, arguments, results folders) end with one line on stderr naming the
 problem and exit status 2; an interrupted run keeps what it finished and says how to resume.
@@ -14,10 +14,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .compare import CompareError, compare
 from .config import ConfigError, load_config
 from .explore import RunError, RunSettings
 from .model.jaw import JawModel
 from .result import HULL_CHOICES, border_outputs, build_result, simulate_outputs
+from .sweep import SweepError, parse_axis, run_sweep
 
 
 class UsageError(ValueError):
@@ -83,6 +85,35 @@ def cmd_run(args) -> None:
           f"used, volume {volume:.2f} cm3; STL: {out / 'envelope.stl'}")
 
 
+def cmd_compare(args) -> None:
+    if len(args.results) < 2:
+        raise UsageError(f"compare: expected at least two result folders, got {args.results}")
+    table = compare(args.results, Path(args.out))
+    pairs = table[table["kind"] == "pair"]
+    for _, r in pairs.iterrows():
+        print(f"  #{r['a']} {r['config_name_a']} vs #{r['b']} {r['config_name_b']}: "
+              f"Jaccard {r['jaccard']:.3f}, Hausdorff {r['hausdorff_mm']:.2f} mm, "
+              f"volume {r['delta_volume_cm3']:+.2f} cm3")
+    print(f"comparison in {args.out}/comparison.csv")
+
+
+def cmd_sweep(args) -> None:
+    axes = [parse_axis(text, scale=kind == "scale") for kind, text in args.axes or []]
+    settings = RunSettings(args.directions, args.distance, args.duration)
+    table = run_sweep(args.config, axes, settings, Path(args.out), args.workers)
+    print(f"{len(table)} runs ({(table['run_status'] == 'reused').sum()} reused); table in "
+          f"{args.out}/sweep.csv, comparison in {args.out}/comparison.csv")
+
+
+def cmd_report(args) -> None:
+    from .html_report import ReportError, write_report
+
+    try:
+        print(write_report(Path(args.result)))
+    except ReportError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def _progress(total: int):
     from tqdm import tqdm
 
@@ -131,6 +162,25 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--backend", default="loky", help="loky (local processes) or dask")
     r.add_argument("--scheduler", default=None, help="dask scheduler address")
     r.set_defaults(func=cmd_run)
+    c = sub.add_parser("compare", help="envelopes already computed, side by side")
+    c.add_argument("results", nargs="+", metavar="RESULT_DIR", help="folders of envelope run")
+    c.add_argument("--out", required=True)
+    c.set_defaults(func=cmd_compare)
+    w = sub.add_parser("sweep", help="one envelope per parameter value (or combination)")
+    w.add_argument("--config", required=True)
+    w.add_argument("--set", dest="axes", action="append", type=lambda t: ("set", t),
+                   metavar="KEY=V1,V2", help="set a config value (dotted path), repeatable")
+    w.add_argument("--scale", dest="axes", action="append", type=lambda t: ("scale", t),
+                   metavar="KEY=F1,F2", help="multiply a config value, repeatable")
+    w.add_argument("--directions", type=int, default=400)
+    w.add_argument("--workers", type=int, default=2)
+    w.add_argument("--distance", type=float, default=60.0, help="goal distance in mm (60)")
+    w.add_argument("--duration", type=float, default=0.5, help="seconds per movement (0.5)")
+    w.add_argument("--out", required=True)
+    w.set_defaults(func=cmd_sweep)
+    h = sub.add_parser("report", help="an HTML report of a result folder")
+    h.add_argument("result", metavar="RESULT_DIR")
+    h.set_defaults(func=cmd_report)
     return p
 
 
@@ -138,7 +188,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         args.func(args)
-    except (ConfigError, RunError, UsageError) as exc:
+    except (ConfigError, RunError, UsageError, CompareError, SweepError) as exc:
         print(f"envelope {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

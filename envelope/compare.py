@@ -1,0 +1,294 @@
+"""Envelopes side by side: ``envelope compare``.
+
+Reads result folders written by ``envelope run`` (or ``envelope sweep``), and writes
+``comparison.csv`` (every envelope's metrics, and for every pair the metric differences, the
+volumes of the intersection, union and one-sided differences, the Jaccard index and the
+symmetric Hausdorff distance), an overlay of the three Posselt projections and a manifest.
+
+Mesh booleans use trimesh with the manifold3d engine (exact on identical meshes). The Hausdorff
+distance is between the two envelope *surfaces*: each surface is subdivided until no edge is
+longer than :data:`SAMPLE_EDGE_MM`, and the largest nearest-neighbour distance (KD-tree) from
+the vertices of one to the vertices of the other is taken both ways. Every point of a triangle
+with edges <= h lies within h/sqrt(3) of one of its vertices, so each directed estimate, and
+the symmetric one, is within h/sqrt(3) (0.17 mm) of the exact value, and exactly 0 for
+identical meshes. All lengths in mm, volumes in cm3, skull frame (x anterior, y left,
+z superior).
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import itertools
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import trimesh
+from matplotlib.figure import Figure
+from scipy.spatial import cKDTree
+
+from . import export, hull, report
+from .result import FRAME
+
+REQUIRED = ("manifest.json", "envelope.stl", "metrics.csv", "endpoints.csv")
+#: longest edge (mm) of the subdivided surfaces sampled for the Hausdorff distance
+SAMPLE_EDGE_MM = 0.3
+BORDER_PREFIX = "border_"
+PAIR_COLUMNS = {
+    "intersection_volume_cm3": "volume of the intersection of envelopes a and b, cm3",
+    "union_volume_cm3": "volume of the union of envelopes a and b, cm3",
+    "a_minus_b_volume_cm3": "volume of envelope a outside envelope b, cm3",
+    "b_minus_a_volume_cm3": "volume of envelope b outside envelope a, cm3",
+    "jaccard": "Jaccard index: intersection volume / union volume, 0-1 (1 = identical)",
+    "hausdorff_mm": f"symmetric Hausdorff distance between the surfaces of a and b, mm "
+                    f"(within {SAMPLE_EDGE_MM / math.sqrt(3):.2f} mm)",
+    "hausdorff_a_to_b_mm": "largest distance from a point of a's surface to b's surface, mm",
+    "hausdorff_b_to_a_mm": "largest distance from a point of b's surface to a's surface, mm",
+}
+
+
+class CompareError(ValueError):
+    """A result folder that cannot be compared (missing, incomplete, failed, other frame)."""
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """One result folder: its primary hull mesh (mm) and its numeric metrics."""
+
+    folder: Path
+    manifest: dict
+    mesh: trimesh.Trimesh
+    metrics: dict[str, float]  # the primary hull's metrics, border movements as border_*
+
+    @property
+    def name(self) -> str:
+        return self.manifest.get("config_name", self.folder.name)
+
+    @property
+    def frame(self) -> tuple[str, str]:
+        """(frame, length unit); older manifests without them are in the current frame, mm."""
+        return self.manifest.get("frame", FRAME), self.manifest.get("length_unit", "mm")
+
+    @property
+    def outline_alpha_mm(self) -> float | None:
+        """The 2-D alpha for the projection outlines: the hull's alpha, None if convex."""
+        h = self.manifest.get("hull", {})
+        if h.get("primary", "alpha") == "convex":
+            return None
+        return h.get("alpha_used_mm") or hull.OUTLINE_ALPHA_MM
+
+
+def _numeric(row: dict, prefix: str = "") -> dict[str, float]:
+    """The finite numbers of a metrics.csv row (text columns and empty cells dropped)."""
+    out = {}
+    for k, v in row.items():
+        if isinstance(v, (int, float, np.number)) and not isinstance(v, bool) and np.isfinite(v):
+            out[prefix + str(k)] = float(v)
+    return out
+
+
+def load(folder: str | Path) -> Envelope:
+    """A complete result folder; :class:`CompareError` names what is missing or broken."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise CompareError(f"{folder}: result folder not found")
+    missing = [f for f in REQUIRED if not (folder / f).is_file()]
+    if "manifest.json" in missing:
+        raise CompareError(
+            f"{folder}: incomplete result folder (no manifest.json, which `envelope run` writes "
+            f"last; missing: {', '.join(missing)}); run the same `envelope run` again to finish "
+            "it")
+    if missing:
+        raise CompareError(f"{folder}: no envelope: missing {', '.join(missing)}")
+    try:
+        manifest = json.loads((folder / "manifest.json").read_text())
+    except json.JSONDecodeError as exc:
+        raise CompareError(f"{folder}/manifest.json: not valid JSON ({exc})") from None
+    try:
+        mesh = trimesh.load_mesh(folder / "envelope.stl")
+    except Exception as exc:  # trimesh raises many kinds on a corrupt file
+        raise CompareError(f"{folder}/envelope.stl: cannot be read ({exc})") from None
+    if not (isinstance(mesh, trimesh.Trimesh) and mesh.is_volume):
+        raise CompareError(f"{folder}/envelope.stl: the envelope failed to build (not a closed, "
+                           "consistently wound surface of positive volume)")
+    table = pd.read_csv(folder / "metrics.csv")
+    primary = f"envelope_{manifest.get('hull', {}).get('primary', 'alpha')}"
+    rows = {s: r for s, r in zip(table.get("source", []), table.to_dict("records"))}
+    if primary not in rows:
+        raise CompareError(f"{folder}/metrics.csv: no row for the primary hull {primary!r}")
+    metrics = _numeric(rows[primary])
+    if "border_movements" in rows:
+        metrics.update(_numeric(rows["border_movements"], BORDER_PREFIX))
+    return Envelope(folder, manifest, mesh, metrics)
+
+
+def check_frames(envelopes: list[Envelope]) -> None:
+    """Refuse envelopes in different frames or length units."""
+    frames = {e.frame for e in envelopes}
+    if len(frames) > 1:
+        listing = "; ".join(f"{e.folder}: frame {e.frame[0]!r}, unit {e.frame[1]!r}"
+                            for e in envelopes)
+        raise CompareError(f"the envelopes are in different frames or units ({listing}); "
+                           "compare envelopes of one frame and unit")
+
+
+def surface_samples(mesh: trimesh.Trimesh, edge_mm: float = SAMPLE_EDGE_MM) -> np.ndarray:
+    """Vertices (mm) of ``mesh`` subdivided until every edge is at most ``edge_mm`` long."""
+    vertices, _ = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, edge_mm,
+                                                   max_iter=64)
+    return np.asarray(vertices)
+
+
+def pair_metrics(a: trimesh.Trimesh, b: trimesh.Trimesh, samples_a: np.ndarray | None = None,
+                 samples_b: np.ndarray | None = None) -> dict[str, float]:
+    """Overlap of two closed meshes (mm): the :data:`PAIR_COLUMNS` values."""
+    inter = trimesh.boolean.intersection([a, b], engine="manifold").volume / 1000.0
+    a_b = trimesh.boolean.difference([a, b], engine="manifold").volume / 1000.0
+    b_a = trimesh.boolean.difference([b, a], engine="manifold").volume / 1000.0
+    union = inter + a_b + b_a  # exact for identical meshes, unlike V(a) + V(b) - inter
+    sa = surface_samples(a) if samples_a is None else samples_a
+    sb = surface_samples(b) if samples_b is None else samples_b
+    ab = float(cKDTree(sb).query(sa)[0].max())
+    ba = float(cKDTree(sa).query(sb)[0].max())
+    return {"intersection_volume_cm3": inter, "union_volume_cm3": union,
+            "a_minus_b_volume_cm3": a_b, "b_minus_a_volume_cm3": b_a,
+            "jaccard": inter / union, "hausdorff_mm": max(ab, ba),
+            "hausdorff_a_to_b_mm": ab, "hausdorff_b_to_a_mm": ba}
+
+
+def comparison_table(envelopes: list[Envelope]) -> pd.DataFrame:
+    """``comparison.csv``: one ``envelope`` row per envelope, then one ``pair`` row per pair
+    (a < b, 1-based positions in ``envelopes``); differences are b - a."""
+    keys = list(dict.fromkeys(k for e in envelopes for k in e.metrics))
+    samples = [surface_samples(e.mesh) for e in envelopes]
+
+    def ident(side: str, i: int) -> dict:
+        e = envelopes[i]
+        return {side: i + 1, f"result_dir_{side}": str(e.folder),
+                f"config_name_{side}": e.name,
+                f"config_hash_{side}": e.manifest.get("config_hash", "")}
+
+    rows = [{"kind": "envelope", **ident("a", i), **{k: e.metrics.get(k) for k in keys}}
+            for i, e in enumerate(envelopes)]
+    for i, j in itertools.combinations(range(len(envelopes)), 2):
+        a, b = envelopes[i], envelopes[j]
+        delta = {f"delta_{k}": b.metrics.get(k, np.nan) - a.metrics.get(k, np.nan)
+                 for k in keys}
+        rows.append({"kind": "pair", **ident("a", i), **ident("b", j), **delta,
+                     **pair_metrics(a.mesh, b.mesh, samples[i], samples[j])})
+    columns = ["kind", "a", "b", "result_dir_a", "result_dir_b", "config_name_a",
+               "config_name_b", "config_hash_a", "config_hash_b", *keys,
+               *(f"delta_{k}" for k in keys), *PAIR_COLUMNS]
+    return pd.DataFrame(rows).reindex(columns=columns).astype({"a": "Int64", "b": "Int64"})
+
+
+def metric_description(key: str) -> str:
+    """Column text of a metric (``border_*``: of the border movements)."""
+    border = key.startswith(BORDER_PREFIX)
+    base = key[len(BORDER_PREFIX):] if border else key
+    text = export.describe(base) or f"{base} as in metrics.csv"
+    return (f"border movements: {text}" if border else
+            f"primary envelope hull: {text}")
+
+
+def descriptions(table: pd.DataFrame) -> dict[str, str]:
+    """The ``comparison.columns.json`` text of every column of ``table``."""
+    out = {
+        "kind": "envelope: one row per compared envelope (columns *_a and the metrics); pair: "
+                "one row per pair a < b (columns *_a, *_b, delta_* and the overlap columns)",
+        "a": "position of envelope a among the compared folders, 1-based",
+        "b": "position of envelope b among the compared folders, 1-based (pair rows)",
+        **{f"result_dir_{s}": f"result folder of envelope {s}" for s in "ab"},
+        **{f"config_name_{s}": f"meta.name of the config of envelope {s}" for s in "ab"},
+        **{f"config_hash_{s}": f"sha256 of the config of envelope {s}" for s in "ab"},
+        **PAIR_COLUMNS,
+    }
+    for c in table.columns:
+        if c.startswith("delta_"):
+            out[c] = f"b - a of: {metric_description(c[len('delta_'):])}"
+        elif c not in out:
+            out[c] = metric_description(c)
+    return out
+
+
+def labels(envelopes: list[Envelope]) -> list[str]:
+    """Legend labels: position and config name."""
+    return [f"#{i} {e.name}" for i, e in enumerate(envelopes, 1)]
+
+
+def plot_overlay(envelopes: list[Envelope], stem: Path) -> list[Path]:
+    """Sagittal, frontal and horizontal outlines of every envelope's primary hull, one colour
+    per envelope, as PNG and SVG."""
+    x_label = "x: posterior ← → anterior (mm)"
+    z_label = "z: inferior ← → superior (mm)"
+    panels = (("sagittal", x_label, z_label), ("frontal", "y: right ← → left (mm)", z_label),
+              ("horizontal", x_label, "y: right ← → left (mm)"))
+    fig = Figure(figsize=(15.0, 5.8), layout="constrained")
+    axes = fig.subplots(1, 3)
+    for ax, (plane, xlabel, ylabel) in zip(axes, panels):
+        for k, (e, label) in enumerate(zip(envelopes, labels(envelopes))):
+            try:
+                line = hull.projection_outline(np.asarray(e.mesh.vertices), plane,
+                                               e.outline_alpha_mm)
+            except ValueError:  # degenerate projection: nothing to draw
+                continue
+            ax.plot(line[:, 0], line[:, 1], color=f"C{k % 10}", lw=1.8,
+                    ls=("-", "--", ":", "-.")[k // 10 % 4], label=label)
+        ax.plot([0.0], [0.0], "k+", ms=10, mew=1.5, label="rest")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel(xlabel, fontsize=11)
+        ax.set_ylabel(ylabel, fontsize=11)
+        ax.set_title(plane.capitalize(), fontsize=12)
+        ax.tick_params(labelsize=10)
+        ax.grid(True, lw=0.4, alpha=0.5)
+    handles, names = axes[0].get_legend_handles_labels()
+    longest = max(len(n) for n in names)  # about 130 characters fit in one row
+    fig.legend(handles, names, loc="outside lower center", fontsize=10,
+               ncols=max(1, min(len(names), 130 // (longest + 6))))
+    fig.suptitle(f"Envelopes of motion compared ({len(envelopes)}), primary hulls", fontsize=13)
+    return report.save(fig, stem)
+
+
+def check_out(out: Path, inputs: list[Path]) -> None:
+    """Refuse to write a comparison over a result folder (its manifest would be replaced)."""
+    out = Path(out)
+    manifest = out / "manifest.json"
+    if out.resolve() in {Path(f).resolve() for f in inputs} or (out / "run_key.json").exists() or (
+            manifest.exists() and '"kind": "comparison"' not in manifest.read_text()):
+        raise CompareError(f"--out {out}: holds an envelope result; write the comparison to "
+                           "another folder (nothing was overwritten)")
+
+
+def compare(folders: list[str | Path], out: Path) -> pd.DataFrame:
+    """Compare the result ``folders`` into ``out``; see :func:`write_comparison`."""
+    if not folders:
+        raise CompareError("no result folders to compare")
+    envelopes = [load(f) for f in folders]
+    return write_comparison(envelopes, Path(out))
+
+
+def write_comparison(envelopes: list[Envelope], out: Path) -> pd.DataFrame:
+    """comparison.csv (+ columns sidecar), posselt_overlay.{png,svg} and manifest.json (written
+    last) in ``out``. Returns the table."""
+    check_frames(envelopes)
+    check_out(out, [e.folder for e in envelopes])
+    started = export.now()
+    table = comparison_table(envelopes)
+    out.mkdir(parents=True, exist_ok=True)
+    export.write_csv(out / "comparison.csv", table, descriptions(table),
+                     about="envelopes compared: metrics per envelope, overlap per pair")
+    plot_overlay(envelopes, out / "posselt_overlay")
+    frame, unit = envelopes[0].frame
+    export.write_json(out / "manifest.json", {
+        "kind": "comparison", "frame": frame, "length_unit": unit,
+        "inputs": [{"result_dir": str(e.folder), "config_name": e.name,
+                    "config_hash": e.manifest.get("config_hash"),
+                    "run_key": e.manifest.get("run_key"),
+                    "finished": e.manifest.get("finished")} for e in envelopes],
+        "boolean_engine": "manifold", "hausdorff_sample_edge_mm": SAMPLE_EDGE_MM,
+        "started": started, "finished": export.now(),
+        "versions": {**export.versions(), "manifold3d": importlib.metadata.version("manifold3d")}})
+    return table

@@ -1,0 +1,261 @@
+"""Parameter sweeps: ``envelope sweep``, one envelope per value (or combination of values).
+
+Each ``--set PATH=V1,V2`` / ``--scale PATH=F1,F2`` is an axis (paths: :mod:`envelope.overrides`);
+the runs are their Cartesian product, in the order the options were given. Every derived config
+is named after its changes (``meta.name``) and runs in ``DIR/runs/<first 12 hex of its config
+hash>/`` exactly as ``envelope run`` would (same resume rule; a folder with a complete manifest
+of the same run key is reused as it is). A failed run does not stop the others; the sweep fails
+at the end naming it. Then the finished runs are compared into ``DIR`` (:mod:`envelope.compare`)
+and ``DIR/sweep.csv`` gets one row per run: parameter values, run folder and metrics.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import json
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import pandas as pd
+from matplotlib.figure import Figure
+
+from . import compare, export, overrides, report
+from .config import ConfigError, JawConfig, parse_config, read_toml
+from .explore import RunSettings, run_key
+from .result import build_result
+
+RUNS = "runs"
+HASH_DIGITS = 12
+#: sweep.csv columns besides the parameters and the metrics
+RUN_COLUMNS = {
+    "run_dir": "result folder of the run (envelope run outputs)",
+    "config_name": "meta.name of the derived config: the base name and the changes",
+    "config_hash": "sha256 of the derived config (its first 12 hex digits name the run folder)",
+    "run_status": "computed (in this invocation), reused (finished before) or failed",
+    "message": "why the run failed (empty otherwise)",
+    "movements_done": "movements whose stopping point is in the hull",
+    "movements_failed": "movements that diverged or whose LP failed (not in the hull)",
+}
+
+
+class SweepError(ValueError):
+    """Bad sweep arguments, a sweep folder of other settings, or runs that failed."""
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One ``--set``/``--scale`` option: a config path and the values it takes."""
+
+    path: str
+    values: tuple[str, ...]
+    scale: bool = False
+
+    @property
+    def flag(self) -> str:
+        return "--scale" if self.scale else "--set"
+
+    def column(self) -> str:
+        """The sweep.csv column: ``scale:PATH`` (a factor) or ``set:PATH`` (plus the unit of a
+        derived key, ``set:muscles.all.max_force_n``)."""
+        key = self.path.rsplit(".", 1)[-1]
+        units = {k: u for table in overrides.DERIVED.values() for k, (_, _, u) in table.items()}
+        suffix = f"_{units[key].lower()}" if key in units and not self.scale else ""
+        return f"{'scale' if self.scale else 'set'}:{self.path}{suffix}"
+
+
+def parse_axis(text: str, scale: bool = False) -> Axis:
+    """``PATH=V1,V2,...`` -> :class:`Axis`."""
+    flag = "--scale" if scale else "--set"
+    path, eq, values = text.partition("=")
+    items = tuple(v.strip() for v in values.split(","))
+    if not eq or not path.strip() or not all(items):
+        raise SweepError(f"{flag} {text}: expected KEY=V1,V2,... (a dotted config path, then "
+                         "one or more comma-separated values)")
+    return Axis(path.strip(), items, scale)
+
+
+def _canonical(value: str) -> str:
+    """A value as written in run names: numbers in shortest form (1.0 and 1 name one run)."""
+    try:
+        return repr(float(value))
+    except ValueError:
+        return value
+
+
+def _cell(value: str) -> float | str:
+    """A parameter value as a sweep.csv cell: a number where it is one."""
+    try:
+        return float(value)
+    except ValueError:
+        return value
+
+
+def _slug(path: str) -> str:
+    return path.replace("[", "_").replace("]", "").replace(".", "_")
+
+
+def derived_configs(raw: dict, source: str, axes: list[Axis]) -> list[tuple[dict, JawConfig]]:
+    """Every combination of the axes' values: (parameter cells, validated config), in product
+    order. Bad paths or values raise :class:`SweepError` naming the option."""
+    out = []
+    for combo in itertools.product(*(a.values for a in axes)):
+        changed = copy.deepcopy(raw)
+        changes = []
+        for axis, value in zip(axes, combo):
+            spec = f"{axis.flag} {axis.path}={value}"
+            try:
+                changed = overrides.apply(changed, axis.path, value, axis.scale, source)
+            except ConfigError as exc:
+                raise SweepError(f"{spec}: {exc}") from None
+            changes.append(f"{'scale' if axis.scale else 'set'}_{_slug(axis.path)}="
+                           f"{_canonical(value)}")
+        changed["meta"]["name"] = "-".join([raw["meta"]["name"], *changes])
+        label = f"{source} [{' '.join(f'{a.flag} {a.path}={v}' for a, v in zip(axes, combo))}]"
+        cells = {a.column(): _cell(v) for a, v in zip(axes, combo)}
+        out.append((cells, parse_config(changed, label)))
+    return out
+
+
+def _complete(folder: Path, key: str) -> bool:
+    """Whether ``folder`` holds a finished result of run ``key``."""
+    manifest = folder / "manifest.json"
+    return manifest.is_file() and json.loads(manifest.read_text()).get("run_key") == key
+
+
+def _check_settings(out: Path, record: dict) -> None:
+    path = out / "sweep.json"
+    if path.is_file():
+        old = json.loads(path.read_text())
+        if old.get("settings") != record["settings"]:
+            raise SweepError(f"--out {out}: holds a sweep with other settings "
+                             f"({old.get('settings')}; this one {record['settings']}); use "
+                             "another --out or the same settings (nothing was overwritten)")
+
+
+def _bar(label: str, total: int):
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=label, unit="movement", dynamic_ncols=True, file=sys.stderr)
+
+    def update(done: int, total_: int, failed: int) -> None:
+        bar.n = done
+        bar.set_postfix(failed=failed, refresh=False)
+        bar.refresh()
+
+    return bar, update
+
+
+def _run(cfg: JawConfig, settings: RunSettings, folder: Path, workers: int,
+         label: str) -> tuple[dict, compare.Envelope | None]:
+    """One run of the sweep, computed or reused: its sweep.csv fields and its envelope (None if
+    it failed)."""
+    status = "reused"
+    if not _complete(folder, run_key(cfg, settings)):
+        bar, update = _bar(label, settings.directions)
+        try:
+            build_result(cfg, settings, folder, workers, progress=update)
+            status = "computed"
+        except Exception as exc:  # a failed run is recorded; the others go on
+            return {"run_status": "failed", "message": f"{type(exc).__name__}: {exc}"}, None
+        finally:
+            bar.close()
+    try:
+        env = compare.load(folder)
+    except compare.CompareError as exc:
+        return {"run_status": "failed", "message": str(exc)}, None
+    return {"run_status": status, "message": "", "movements_done": env.manifest.get("done"),
+            "movements_failed": env.manifest.get("failed"), **env.metrics}, env
+
+
+def run_sweep(config: str | Path, axes: list[Axis], settings: RunSettings, out: Path,
+              workers: int = 2) -> pd.DataFrame:
+    """Run (or resume) every run of the sweep into ``out``, compare the finished ones, and
+    write sweep.csv, sweep.{png,svg} and sweep.json. Returns the sweep table; raises
+    :class:`SweepError` at the end if a run failed."""
+    if not axes:
+        raise SweepError("give at least one --set KEY=V1,V2 or --scale KEY=F1,F2")
+    settings.validate()
+    if not isinstance(workers, int) or workers < 1:
+        raise SweepError(f"--workers: expected an integer >= 1, got {workers!r}")
+    out = Path(out)
+    raw = read_toml(config)
+    runs = derived_configs(raw, str(config), axes)
+    compare.check_out(out, [])
+    record = {"config": str(config), "config_hash": parse_config(raw, str(config)).hash,
+              "set": [f"{a.path}={','.join(a.values)}" for a in axes if not a.scale],
+              "scale": [f"{a.path}={','.join(a.values)}" for a in axes if a.scale],
+              "axes": [asdict(a) for a in axes], "settings": asdict(settings),
+              "workers": workers,
+              "runs": [{"config_name": c.name, "config_hash": c.hash,
+                        "run_dir": str(out / RUNS / c.hash[:HASH_DIGITS])} for _, c in runs]}
+    _check_settings(out, record)
+    out.mkdir(parents=True, exist_ok=True)
+    export.write_json(out / "sweep.json", {**record, "started": export.now()})
+
+    rows, finished = [], []
+    for k, (cells, cfg) in enumerate(runs, 1):
+        folder = out / RUNS / cfg.hash[:HASH_DIGITS]
+        fields, env = _run(cfg, settings, folder, workers, f"run {k}/{len(runs)} {cfg.name}")
+        rows.append({**cells, "run_dir": str(folder), "config_name": cfg.name,
+                     "config_hash": cfg.hash, **fields})
+        if env is not None:
+            finished.append(env)
+    if finished:
+        compare.write_comparison(finished, out)
+    params = [a.column() for a in axes]
+    table = pd.DataFrame(rows).reindex(columns=list(dict.fromkeys(
+        [*params, *RUN_COLUMNS, *(k for r in rows for k in r)])))
+    metric_columns = [c for c in table.columns if c not in params and c not in RUN_COLUMNS]
+    export.write_csv(out / "sweep.csv", table, _descriptions(raw, axes, metric_columns),
+                     about=f"sweep of {config}: one row per run (parameters, run, metrics)")
+    if metric_columns:
+        plot_sweep(table, params, metric_columns, out / "sweep")
+    failed = [r for r in rows if r["run_status"] == "failed"]
+    if failed:
+        listing = "; ".join(f"{r['config_name']} ({r['run_dir']}): {r['message']}"
+                            for r in failed)
+        raise SweepError(f"{len(failed)} of {len(rows)} runs failed: {listing}. The finished "
+                         f"runs and their comparison are in {out}; the same command reuses them "
+                         "and retries the failed ones")
+    return table
+
+
+def _descriptions(raw: dict, axes: list[Axis], metric_columns: list[str]) -> dict[str, str]:
+    out = dict(RUN_COLUMNS)
+    for a in axes:
+        what = overrides.describe(raw, a.path)
+        out[a.column()] = (f"factor multiplying the config value of {what} (1 = unchanged)"
+                              if a.scale else f"value set for {what}")
+    out.update({c: compare.metric_description(c) for c in metric_columns})
+    return out
+
+
+def plot_sweep(table: pd.DataFrame, params: list[str], metrics: list[str],
+               stem: Path) -> list[Path]:
+    """Each metric against the first parameter; one line per combination of the others."""
+    x, others = params[0], params[1:]
+    cols = 4
+    nrows = -(-len(metrics) // cols)
+    fig = Figure(figsize=(4.2 * cols, 3.2 * nrows + 0.8), layout="constrained")
+    axes = fig.subplots(nrows, cols, squeeze=False).ravel()
+    groups = table.groupby(others, sort=False, dropna=False) if others else [("", table)]
+    for ax, metric in zip(axes, metrics):
+        for k, (key, group) in enumerate(groups):
+            label = ", ".join(f"{p} = {v}" for p, v in zip(others, key if isinstance(
+                key, tuple) else (key,))) if others else None
+            ax.plot(group[x].astype(str) if group[x].dtype == object else group[x],
+                    group[metric], "o-", color=f"C{k % 10}", label=label)
+        ax.set_title(metric, fontsize=10)
+        ax.set_xlabel(x, fontsize=9)
+        ax.tick_params(labelsize=9)
+        ax.grid(alpha=0.3)
+    for ax in axes[len(metrics):]:
+        ax.set_visible(False)
+    if others:
+        handles, names = axes[0].get_legend_handles_labels()
+        fig.legend(handles, names, loc="outside lower center", ncols=min(len(names), 3),
+                   fontsize=9)
+    fig.suptitle(f"envelope metrics against {x}", fontsize=12)
+    return report.save(fig, stem)

@@ -1,0 +1,145 @@
+"""envelope compare: overlap of meshes, self-comparison, outputs, and refusal of bad folders."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+
+import pandas as pd
+import pytest
+import trimesh
+
+from envelope import compare
+from envelope.cli import main
+
+ACCURACY_MM = compare.SAMPLE_EDGE_MM / math.sqrt(3)  # the documented Hausdorff bound
+
+
+@pytest.fixture(scope="module")
+def result(tmp_path_factory):
+    """One small envelope (40 directions, 0.3 s movements), as `envelope run` writes it."""
+    out = tmp_path_factory.mktemp("compare") / "default"
+    assert main(["run", "--config", "configs/default.toml", "--directions", "40",
+                 "--duration", "0.3", "--workers", "1", "--out", str(out)]) == 0
+    return out
+
+
+def _snapshot(folder):
+    return {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def test_boxes_overlap_exactly():
+    """Two 10 mm cubes, one shifted 3 mm along x: intersection 700 mm3, each one-sided
+    difference 300 mm3, Jaccard 700/1300, Hausdorff 3 mm between the surfaces."""
+    a = trimesh.creation.box(extents=(10, 10, 10))
+    b = a.copy()
+    b.apply_translation((3, 0, 0))
+    m = compare.pair_metrics(a, b)
+    assert m["intersection_volume_cm3"] == pytest.approx(0.7, rel=1e-9)
+    assert m["a_minus_b_volume_cm3"] == pytest.approx(0.3, rel=1e-9)
+    assert m["b_minus_a_volume_cm3"] == pytest.approx(0.3, rel=1e-9)
+    assert m["union_volume_cm3"] == pytest.approx(1.3, rel=1e-9)
+    assert m["jaccard"] == pytest.approx(7 / 13, rel=1e-9)
+    assert m["hausdorff_mm"] == pytest.approx(3.0, abs=ACCURACY_MM)
+
+
+def test_hausdorff_is_directed_both_ways():
+    """A 8 mm cube inside a 10 mm one: inner surface to outer 1 mm, outer corner to inner
+    corner sqrt(3) mm; Jaccard 512/1000."""
+    outer = trimesh.creation.box(extents=(10, 10, 10))
+    inner = trimesh.creation.box(extents=(8, 8, 8))
+    m = compare.pair_metrics(inner, outer)
+    assert m["hausdorff_a_to_b_mm"] == pytest.approx(1.0, abs=ACCURACY_MM)
+    assert m["hausdorff_b_to_a_mm"] == pytest.approx(math.sqrt(3), abs=ACCURACY_MM)
+    assert m["hausdorff_mm"] == m["hausdorff_b_to_a_mm"]
+    assert m["jaccard"] == pytest.approx(0.512, rel=1e-9)
+    assert m["a_minus_b_volume_cm3"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_an_envelope_compared_with_itself_differs_in_nothing(result, tmp_path, capsys):
+    out = tmp_path / "self"
+    assert main(["compare", str(result), str(result), "--out", str(out)]) == 0
+    table = pd.read_csv(out / "comparison.csv")
+    assert table["kind"].tolist() == ["envelope", "envelope", "pair"]
+    pair = table[table["kind"] == "pair"].iloc[0]
+    deltas = [c for c in table if c.startswith("delta_")]
+    assert {"delta_volume_cm3", "delta_max_opening_mm", "delta_border_protrusion_mm"} <= set(
+        deltas)
+    assert all(pair[c] == 0.0 for c in deltas)
+    assert pair["jaccard"] == 1.0
+    assert pair["hausdorff_mm"] == 0.0
+    assert pair["a_minus_b_volume_cm3"] == 0.0 and pair["b_minus_a_volume_cm3"] == 0.0
+    volume = pd.read_csv(result / "metrics.csv").set_index("source").loc[
+        "envelope_alpha", "volume_cm3"]
+    assert pair["intersection_volume_cm3"] == pytest.approx(volume, rel=1e-5)
+    columns = json.loads((out / "comparison.columns.json").read_text())["columns"]
+    assert list(columns) == list(table.columns)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["kind"] == "comparison" and len(manifest["inputs"]) == 2
+    assert manifest["inputs"][0]["config_hash"] == json.loads(
+        (result / "manifest.json").read_text())["config_hash"]
+    assert "manifold3d" in manifest["versions"]
+    for suffix in (".png", ".svg"):
+        assert (out / f"posselt_overlay{suffix}").stat().st_size > 0
+    assert "Jaccard 1.000" in capsys.readouterr().out
+
+
+def test_an_older_manifest_without_frame_is_the_current_frame(result, tmp_path):
+    old = tmp_path / "old"
+    shutil.copytree(result, old)
+    manifest = json.loads((old / "manifest.json").read_text())
+    del manifest["frame"], manifest["length_unit"]
+    (old / "manifest.json").write_text(json.dumps(manifest))
+    table = compare.compare([result, old], tmp_path / "out")
+    assert table.loc[table["kind"] == "pair", "jaccard"].item() == 1.0
+
+
+def _broken(result, tmp_path, how):
+    folder = tmp_path / how
+    shutil.copytree(result, folder)
+    if how == "incomplete":
+        (folder / "manifest.json").unlink()
+    elif how == "no_envelope":
+        (folder / "envelope.stl").unlink()
+    elif how == "failed_envelope":  # an open surface: one face of a box removed
+        box = trimesh.creation.box(extents=(10, 10, 10))
+        box.update_faces([i for i in range(len(box.faces)) if i != 0])
+        box.export(folder / "envelope.stl")
+    elif how == "other_frame":
+        manifest = json.loads((folder / "manifest.json").read_text())
+        manifest["length_unit"] = "m"
+        (folder / "manifest.json").write_text(json.dumps(manifest))
+    return folder
+
+
+@pytest.mark.parametrize("how, words", [
+    ("missing", "result folder not found"),
+    ("incomplete", "incomplete result folder (no manifest.json"),
+    ("no_envelope", "no envelope: missing envelope.stl"),
+    ("failed_envelope", "the envelope failed to build"),
+    ("other_frame", "different frames or units"),
+])
+def test_bad_folders_exit_2_naming_the_problem_and_delete_nothing(result, tmp_path, capsys,
+                                                                  how, words):
+    folder = tmp_path / "missing" if how == "missing" else _broken(result, tmp_path, how)
+    before = {f: _snapshot(f) for f in (result, folder) if f.exists()}
+    out = tmp_path / "out"
+    assert main(["compare", str(result), str(folder), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err
+    assert str(folder) in err
+    assert before == {f: _snapshot(f) for f in before}
+    assert not out.exists()
+
+
+def test_a_comparison_is_never_written_over_a_result(result, tmp_path, capsys):
+    before = _snapshot(result)
+    assert main(["compare", str(result), str(result), "--out", str(result)]) == 2
+    assert "holds an envelope result" in capsys.readouterr().err
+    assert _snapshot(result) == before
+
+
+def test_compare_needs_two_folders(result, capsys):
+    assert main(["compare", str(result), "--out", "x"]) == 2
+    assert "at least two result folders" in capsys.readouterr().err
