@@ -3,8 +3,8 @@ every finished movement appended to disk at once, resumable.
 
 A run is keyed by the sha256 of its config and settings. Its folder holds ``movements.jsonl``
 (append-only, one flushed JSON line per finished direction) and ``manifest.json`` with the key;
-a restarted run with the same key skips the directions already there, a different key is
-refused. Only this module knows about processes.
+a restarted run with the same key skips the directions already finished (failed ones are tried
+again), a different key is refused. Only this module knows about processes.
 """
 
 from __future__ import annotations
@@ -176,9 +176,11 @@ def run_envelope(config: JawConfig, settings: RunSettings, out: Path, workers: i
         stamp.write_text(json.dumps({"key": key, "config": config.path,
                                      "settings": asdict(settings)}, indent=2) + "\n")
     dirs = directions(settings.directions)
-    done = {r["direction_id"]: r for r in read_movements(out)}
+    # failed movements are tried again: a failure from a since-fixed bug must not stick, and a
+    # deterministic one simply fails again (the later line of an id wins when read back)
+    done = {r["direction_id"]: r for r in read_movements(out) if is_valid(r)}
     todo = [(i, d) for i, d in enumerate(dirs) if i not in done]
-    failed = sum(not is_valid(r) for r in done.values())
+    failed = 0
     total = len(dirs)
     if progress:
         progress(len(done), total, failed)

@@ -83,6 +83,23 @@ def test_interrupted_run_resumes_without_recomputing(default_config, serial_rows
     pd.testing.assert_frame_equal(_endpoints(rows), _endpoints(serial_rows))
 
 
+def test_failed_movements_are_tried_again_on_resume(default_config, tmp_path, monkeypatch):
+    """A movement that failed (here: a recorded exception) is recomputed by the next run; the
+    finished ones are not."""
+    settings = RunSettings(4, 60.0, 0.05)
+    good = run_envelope(default_config, settings, tmp_path, workers=1)
+    path = tmp_path / explore.MOVEMENTS_FILE
+    rows = [json.loads(line) for line in path.read_text().splitlines()]
+    rows[2] = {**rows[2], "status": "diverged", "message": "TypeError: a bug since fixed"}
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    calls = []
+    real = explore.run_direction
+    monkeypatch.setattr(explore, "run_direction", lambda *a: calls.append(a[3]) or real(*a))
+    again = run_envelope(default_config, settings, tmp_path, workers=1)
+    assert calls == [rows[2]["direction_id"]]
+    pd.testing.assert_frame_equal(_endpoints(again), _endpoints(good))
+
+
 def test_torn_last_line_is_ignored(default_config, tmp_path):
     run_envelope(default_config, RunSettings(4, 60.0, 0.05), tmp_path, workers=1)
     with (tmp_path / explore.MOVEMENTS_FILE).open("a") as f:
