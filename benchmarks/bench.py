@@ -1,7 +1,8 @@
 """Speed of the model, one movement and an envelope (run with `make bench`).
 
 Prints: the cost of one right-hand-side evaluation and of one integration step, the median
-wall time of a 0.5 s movement (feasible and border goals), movements per second per core, and
+wall time of a 0.5 s movement (feasible and border goals, and opening with the mobile hyoid),
+movements per second per core, and
 the wall time and parallel efficiency of a 400-direction envelope on 1 and 2 workers.
 """
 
@@ -48,14 +49,17 @@ def main(directions: int = 400) -> None:
           "dispatch")
     print(f"linearly implicit step inside the compiled loop (evaluation + solve): "
           f"{st * 1e6:.2f} us per 0.1 ms step")
-    for label, goal in (("feasible (-4, 7, -16) mm", (-4, 7, -16)), ("opening", (0, 0, -60)),
-                        ("laterodeviation", (0, 60, 0))):
+    mobile = JawModel(load_config("configs/mobile_hyoid.toml"))
+    for label, goal, model in (("feasible (-4, 7, -16) mm", (-4, 7, -16), jaw),
+                               ("opening", (0, 0, -60), jaw),
+                               ("laterodeviation", (0, 60, 0), jaw),
+                               ("opening, mobile hyoid", (0, 0, -60), mobile)):
         g = np.array(goal, float) / 1000
-        simulate(jaw, g)
+        simulate(model, g)
         times = []
         for _ in range(5):
             t0 = time.perf_counter()
-            simulate(jaw, g, stop_early=False)
+            simulate(model, g, stop_early=False)
             times.append(time.perf_counter() - t0)
         med = statistics.median(times)
         print(f"0.5 s movement, {label}: median {med * 1000:.0f} ms "

@@ -250,6 +250,11 @@ def plot_sweep(table: pd.DataFrame, params: list[str], metrics: list[str],
         ax.set_title(metric, fontsize=10)
         ax.set_xlabel(x, fontsize=9)
         ax.tick_params(labelsize=9)
+        ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+        lo, hi = ax.get_ylim()  # at least 1 unit of span: micro-changes do not look large
+        if hi - lo < 1.0:
+            mid = 0.5 * (lo + hi)
+            ax.set_ylim(mid - 0.5, mid + 0.5)
         ax.grid(alpha=0.3)
     for ax in axes[len(metrics):]:
         ax.set_visible(False)

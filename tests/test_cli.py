@@ -25,6 +25,11 @@ def test_run_writes_a_watertight_envelope_matching_its_metrics(tmp_path, capsys)
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["done"] + manifest["failed"] == 24 and manifest["config_hash"]
     assert (out / "posselt.png").stat().st_size > 0 and "border_movements" in metrics.index
+    # every CSV is described column by column in its sidecar
+    for csv in (out / "endpoints.csv", out / "metrics.csv", out / "border" / "border.csv"):
+        described = json.loads(csv.with_suffix(".columns.json").read_text())["columns"]
+        assert list(described) == list(pd.read_csv(csv, nrows=0).columns)
+    assert main(["report", str(out)]) == 0 and (out / "report.html").stat().st_size > 0
 
 
 @pytest.mark.parametrize("argv, words", [
@@ -34,6 +39,8 @@ def test_run_writes_a_watertight_envelope_matching_its_metrics(tmp_path, capsys)
       "-1", "--out", "x"], "--duration"),
     (["check", "configs/missing.toml"], "not found"),
     (["run", "--config", "configs/default.toml", "--directions", "0"], "--directions"),
+    (["report", "no/such/folder"], "no/such/folder"),
+    (["compare", "no/such/a", "no/such/b", "--out", "x"], "no/such/a"),
 ])
 def test_bad_input_exits_2_with_a_message(argv, words, capsys):
     assert main(argv) == 2

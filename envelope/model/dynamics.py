@@ -136,7 +136,7 @@ def _accumulate(r, n, magnitude, dmag_dpos, dmag_dvel, F6, K6, D6, g):
                 D6[i, j] += dmag_dvel * gg
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _muscle(kernel, i, length, ldot, a):
     """Hill-type force of muscle ``i`` at ``length`` [m], lengthening speed ``ldot`` [m/s] and
     activation ``a``: (active, passive, active force per unit activation, d force/d length,
@@ -212,6 +212,7 @@ def evaluate(kernel, p, R, v, w, a, hyoid, F6, K6, D6, H6, HK6, HD6, muscle_forc
     g = np.empty(6)
     rh = np.empty(3)
     uh = np.empty(3)
+    origin = np.empty(3)
     for i in range(kernel.muscle_origin.shape[0]):
         if kernel.muscle_on_hyoid[i]:
             # the hyoid's own muscles: a fixed origin pulling a hyoid point
@@ -224,10 +225,10 @@ def evaluate(kernel, p, R, v, w, a, hyoid, F6, K6, D6, H6, HK6, HD6, muscle_forc
         else:
             moving = mobile and kernel.muscle_from_hyoid[i]
             if moving:  # a suprahyoid pulling from the moving hyoid
-                xo = _point(Rh, ph, vh, wh, kernel.muscle_hyoid_origin[i], rh, uh)
-                origin = np.array(xo)
+                origin[0], origin[1], origin[2] = _point(Rh, ph, vh, wh,
+                                                         kernel.muscle_hyoid_origin[i], rh, uh)
             else:
-                origin = kernel.muscle_origin[i]
+                origin[:] = kernel.muscle_origin[i]
             length = _line(R, p, v, w, kernel.muscle_insertion[i], origin, r, u, e)
             ldot = -(e[0] * u[0] + e[1] * u[1] + e[2] * u[2])
             if moving:
@@ -238,7 +239,7 @@ def evaluate(kernel, p, R, v, w, a, hyoid, F6, K6, D6, H6, HK6, HD6, muscle_forc
             muscle_wrench[i, :] = g
             if moving:  # the same force pulls the hyoid toward the mandible
                 _accumulate(rh, -e, active + passive, -max(df_dl, 0.0), -df_dldot, H6, HK6,
-                            HD6, np.empty(6))
+                            HD6, g)
         muscle_gain[i] = gain
         muscle_force[i] = active + passive
         muscle_active[i] = active
