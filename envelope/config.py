@@ -64,7 +64,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
               "profile_anterior_mm": "floats", "profile_height_mm": "floats",
               "profile_slope": "floats", "contact_stiffness_n_per_m": "pos",
               "contact_damping_n_s_per_m": "nonneg", "medial_clearance_mm": "nonneg",
-              "lateral_clearance_mm": "nonneg", "source": "str"},
+              "lateral_clearance_mm": "nonneg", "distraction_limit_mm": "pos", "source": "str"},
     "teeth": {"contact_stiffness_n_per_m": "pos", "contact_damping_n_s_per_m": "nonneg",
               "incisor_mm": "vec3", "incisor_profile_anterior_mm": "floats",
               "incisor_profile_height_mm": "floats", "incisor_profile_slope": "floats",
@@ -221,6 +221,7 @@ class JawConfig:
     joint_damping: float
     medial_clearance_m: float
     lateral_clearance_m: float
+    distraction_limit_m: float  # how far a condyle centre may drop below its profile
     incisor_m: tuple[float, float, float]
     molar_m: tuple[tuple[float, float, float], tuple[float, float, float]]  # left, right
     incisor_profile: Profile
@@ -425,6 +426,7 @@ def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
         joint_damping=j["contact_damping_n_s_per_m"],
         medial_clearance_m=j["medial_clearance_mm"] / 1000,
         lateral_clearance_m=j["lateral_clearance_mm"] / 1000,
+        distraction_limit_m=j["distraction_limit_mm"] / 1000,
         incisor_m=mm(th["incisor_mm"]),
         molar_m=(mm(th["molar_left_mm"]), mm(th["molar_right_mm"])),
         incisor_profile=c.profile("teeth", th, "incisor_profile_"),

@@ -19,8 +19,8 @@ from .determinants import METRIC_DESCRIPTIONS
 from .model.jaw import CONTACT_NAMES, WALL_NAMES
 from .simulate import Movement
 
-CONTACT_COLUMNS = [f"joint_force_{CONTACT_NAMES[0]}_n", f"joint_force_{CONTACT_NAMES[1]}_n",
-                   *(f"tooth_force_{c}_n" for c in CONTACT_NAMES[2:])]
+CONTACT_COLUMNS = [f"{'joint' if c.startswith('condyle') else 'tooth'}_force_{c}_n"
+                   for c in CONTACT_NAMES]
 WALL_COLUMNS = [f"joint_wall_force_{w}_n" for w in WALL_NAMES]
 DEPENDENCIES = ("numpy", "scipy", "numba", "joblib", "trimesh", "pandas", "matplotlib", "tqdm")
 
@@ -138,6 +138,9 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     (r"force_(\w+)_n", "total (active + passive) force of {0}, N"),
     (r"active_force_(\w+)_n", "active (contractile) force of {0}, N"),
     (r"passive_force_(\w+)_n", "passive (parallel elastic) force of {0}, N"),
+    (r"joint_force_(condyle_\w+)_distraction_n", "force holding the {0} within its distraction "
+                                                 "limit below the articular profile (capsule, "
+                                                 "disc), N"),
     (r"joint_force_(\w+)_n", "normal force on the {0} from its articular surface, N"),
     (r"tooth_force_(\w+)_n", "normal force on the {0} bite point from the upper teeth, N"),
     (r"joint_wall_force_(\w+)_n", "force on the {0} wall of the glenoid fossa, N"),

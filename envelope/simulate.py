@@ -52,7 +52,7 @@ class Movement:
     muscle_active: np.ndarray
     muscle_passive: np.ndarray
     muscle_length: np.ndarray  # (k, n) [m]
-    contact_force: np.ndarray  # (k, 5) CONTACT_NAMES
+    contact_force: np.ndarray  # (k, c) CONTACT_NAMES
     wall_force: np.ndarray  # (k, 4) WALL_NAMES
     ligament_force: np.ndarray  # (k, l)
     penetration: np.ndarray  # (k,) deepest contact overlap [m]

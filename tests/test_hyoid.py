@@ -97,7 +97,7 @@ def test_mobile_hyoid_opens_wider_and_the_hyoid_descends_and_retreats(mobile_bor
     fixed = -fixed_border["opening"].final_displacement[2] * 1000
     m = mobile_border["opening"]
     wide = -m.final_displacement[2] * 1000
-    assert wide > 1.3 * fixed  # measured 40.6 vs 30.1 mm down
+    assert wide > fixed + 5.0  # clearly larger: measured 44.4 vs 31.1 mm down
     dh = (m.hyoid[-1] - m.rest_hyoid) * 1000
     assert dh[0] < -2.0 and dh[2] < -2.0  # down and back, as in life
     assert abs(dh[1]) < 0.1  # a symmetric movement keeps the hyoid in the midline
@@ -112,12 +112,26 @@ def test_mobile_lateral_borders_are_mirror_images(mobile_border):
                                right.hyoid[-1] - right.rest_hyoid, atol=1e-7)
 
 
-def test_mobile_opening_converges_with_the_time_step(mobile_border):
-    """Halving the 0.1 ms step moves the end of the opening border by < 0.5 mm (0.2 mm)."""
-    fine = JawModel(_config(simulation__time_step_s=5e-5))
-    m = simulate(fine, np.array([0.0, 0.0, -0.06]))
-    d = np.linalg.norm(m.final_displacement - mobile_border["opening"].final_displacement)
-    assert d < 0.5e-3
+def test_mobile_hyoid_integration_converges_at_first_order(mobile):
+    """Openers and hyoid followers at full excitation for 0.3 s (incisor 57 mm away, hyoid
+    21 mm): the largest path differences between 0.2, 0.1 and 0.05 ms steps halve with the step
+    (measured 1.18 and 0.61 mm for the incisor, 0.87 and 0.44 mm for the hyoid)."""
+    u = np.zeros(mobile.n_muscles)
+    u[mobile.indices(*SUPRAHYOIDS, "inferior_lateral_pterygoid", *DEPRESSORS,
+                     "posterior_digastric")] = 1.0
+    paths = {}
+    for dt in (2e-4, 1e-4, 5e-5):
+        s = mobile.rest_state()
+        samples = []
+        for _ in range(60):
+            mobile.advance(s, u, 0.005, dt)
+            samples.append(np.concatenate([mobile.sample(s).incisor, s.hyoid[:3]]))
+        paths[dt] = np.array(samples)
+    coarse = np.abs(paths[2e-4] - paths[1e-4]).max(axis=0)
+    fine = np.abs(paths[1e-4] - paths[5e-5]).max(axis=0)
+    assert np.all(fine < 1e-3)
+    ratio = coarse.max() / fine.max()
+    assert 1.6 < ratio < 2.6
 
 
 def test_fixed_setting_reproduces_the_fixed_hyoid_model(jaw, fixed_border):

@@ -154,6 +154,7 @@ def joint_table(condyle_left, condyle_right, subject_note: str) -> dict:
         "contact_damping_n_s_per_m": 300.0,
         "medial_clearance_mm": 1.5,
         "lateral_clearance_mm": 1.0,
+        "distraction_limit_mm": 2.0,
         "source": (
             f"condyle centres: {subject_note}. Profile (condyle-centre path relative to rest, "
             "extruded mediolaterally): eminence = dynjaw curvilinear TMJ path, cubic from (0, 0) "
@@ -165,7 +166,10 @@ def joint_table(condyle_left, condyle_right, subject_note: str) -> dict:
             "Stiffness 2e6 N/m keeps condylar sinking below 0.2 mm (method.md section 7); "
             "damping about 0.3 of critical for a 0.05 kg effective mass. Medial/lateral "
             "clearances: modelling choice, immediate side shift 0-2 mm (Posselt 1952; "
-            "Bennett movement)."
+            "Bennett movement). Distraction limit: modelling choice, the capsule and the disc's "
+            "attachments hold the condyle within 2 mm below its path (about the 2 mm joint "
+            "space; without a limit the suprahyoids pulled it up to 9 mm off the eminence, "
+            "docs/model.md), enforced like the surface, with its stiffness."
         ),
     }
     return d
@@ -388,7 +392,7 @@ HYOID_MUSCLE_NAMES = {"thyrohyoid": "thyrohyoid", "sternohyoid": "sternohyoid",
                       "omohyoid": "omohyoid", "posterior digastric": "posterior_digastric",
                       "stylohyoid": "stylohyoid"}
 SUPRAHYOIDS = ["anterior_digastric", "geniohyoid", "anterior_mylohyoid", "posterior_mylohyoid"]
-HYOID_FOLLOWERS = ["thyrohyoid", "sternohyoid", "omohyoid"]
+HYOID_FOLLOWERS = ["thyrohyoid", "sternohyoid", "omohyoid", "posterior_digastric"]
 
 
 def hyoid_muscles(data: Path) -> list[dict]:
@@ -453,9 +457,10 @@ def hyoid_table(data: Path) -> dict:
             "weight; 100 N/m moves the hyoid 10 mm for 1 N, a few per cent of the muscle forces "
             "that act on it, and with 2 N s/m damps its 0.01 kg near critically; rotational "
             "0.5 N m/rad and 0.005 N m s/rad hold its orientation against the few-tenths N m "
-            "moments of asymmetric pulls. Synergy (docs/model.md, hyoid): the depressors and the "
-            "posterior digastric follow the same side's suprahyoid openers (the digastric's "
-            "bellies share one tendon); the stylohyoid stays silent, as in opening EMG."
+            "moments of asymmetric pulls. Synergy (chosen by the runs in docs/controller.md): "
+            "the depressors and the posterior digastric follow the same side's suprahyoid "
+            "openers (the digastric's bellies share one tendon); the stylohyoid stays silent "
+            "(with it the feasible goal is missed by 0.7 mm)."
         ),
     }
 

@@ -68,6 +68,8 @@ class Kernel(NamedTuple):
     muscle_constants: np.ndarray  # (6,) fL half width, v_max [l_f/s], k, f_ecc, tau_a, tau_d
     profile_point: np.ndarray  # (c, 3) body
     profile_rest: np.ndarray  # (c, 3) world
+    profile_sign: np.ndarray  # (c,) +1: stay below the profile (a surface); -1: stay above it
+    profile_shift: np.ndarray  # (c,) m, the profile lowered by this much (0 for surfaces)
     profile_knots: np.ndarray  # (c, K) m, zero-padded beyond profile_count
     profile_heights: np.ndarray  # (c, K) m
     profile_slopes: np.ndarray  # (c, K)
@@ -249,9 +251,12 @@ def evaluate(kernel, p, R, v, w, a, hyoid, F6, K6, D6, H6, HK6, HD6, muscle_forc
     for c in range(n_profiles):
         x0, x1, x2 = _point(R, p, v, w, kernel.profile_point[c], r, u)
         k = kernel.profile_count[c]
-        gap, nx, nz = profile_gap(x0 - kernel.profile_rest[c, 0], x2 - kernel.profile_rest[c, 2],
+        gap, nx, nz = profile_gap(x0 - kernel.profile_rest[c, 0],
+                                  x2 - kernel.profile_rest[c, 2] + kernel.profile_shift[c],
                                   kernel.profile_knots[c, :k], kernel.profile_heights[c, :k],
                                   kernel.profile_slopes[c, :k])
+        sign = kernel.profile_sign[c]  # a distraction limit holds the point above the profile
+        gap, nx, nz = sign * gap, sign * nx, sign * nz
         e[0], e[1], e[2] = nx, 0.0, nz
         f = penalty_force(gap, nx * u[0] + nz * u[2], kernel.profile_stiffness[c],
                           kernel.profile_damping[c])

@@ -19,7 +19,9 @@ from ..config import HyoidMode, JawConfig
 from .dynamics import Kernel, advance, evaluate
 from .rigid import orientation_angles, quat_to_matrix
 
-CONTACT_NAMES = ("condyle_left", "condyle_right", "incisor", "molar_left", "molar_right")
+#: compressive contacts, then the condyles' distraction limits (capsule and disc)
+CONTACT_NAMES = ("condyle_left", "condyle_right", "incisor", "molar_left", "molar_right",
+                 "condyle_left_distraction", "condyle_right_distraction")
 WALL_NAMES = ("condyle_left_medial", "condyle_left_lateral", "condyle_right_medial",
               "condyle_right_lateral")
 
@@ -107,12 +109,15 @@ def build_kernel(cfg: JawConfig) -> Kernel:
     """Flatten a config into the SI arrays of :class:`Kernel`."""
     com = np.array(cfg.centre_of_mass_m)
     ms = cfg.muscles
-    points = [cfg.condyle_m[0], cfg.condyle_m[1], cfg.incisor_m, cfg.molar_m[0], cfg.molar_m[1]]
+    points = [cfg.condyle_m[0], cfg.condyle_m[1], cfg.incisor_m, cfg.molar_m[0], cfg.molar_m[1],
+              cfg.condyle_m[0], cfg.condyle_m[1]]
     profiles = [cfg.joint_profile, cfg.joint_profile, cfg.incisor_profile, cfg.molar_profile,
-                cfg.molar_profile]
+                cfg.molar_profile, cfg.joint_profile, cfg.joint_profile]
     knots, heights, slopes, count = _profile_arrays(profiles)
-    stiff = [cfg.joint_stiffness] * 2 + [cfg.teeth_stiffness] * 3
-    damp = [cfg.joint_damping] * 2 + [cfg.teeth_damping] * 3
+    stiff = [cfg.joint_stiffness] * 2 + [cfg.teeth_stiffness] * 3 + [cfg.joint_stiffness] * 2
+    damp = [cfg.joint_damping] * 2 + [cfg.teeth_damping] * 3 + [cfg.joint_damping] * 2
+    sign = [1.0] * 5 + [-1.0] * 2
+    shift = [0.0] * 5 + [cfg.distraction_limit_m] * 2
     walls_point, walls_origin, walls_normal = [], [], []
     for side, c in zip((1.0, -1.0), cfg.condyle_m):
         c = np.array(c)
@@ -151,6 +156,8 @@ def build_kernel(cfg: JawConfig) -> Kernel:
         muscle_constants=np.array(cfg.muscle_constants, dtype=float),
         profile_point=np.array(points) - com,
         profile_rest=np.array(points),
+        profile_sign=np.array(sign),
+        profile_shift=np.array(shift),
         profile_knots=knots,
         profile_heights=heights,
         profile_slopes=slopes,
