@@ -119,12 +119,13 @@ def test_sweep_rows_equal_the_separate_runs(swept, tmp_path):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "measured, not noise (configs/default.toml with the condylar capsule, 40 directions, 0.3 s):"
-    " at 0.5 x max force the hull's volume (3.81 vs 3.01 cm3), opening (+0.49 mm) and max "
-    "distance (+0.51 mm) are larger. Active and passive muscle forces both scale with pcsa, so "
-    "muscle-limited borders barely move (settled stopping points: 0.1-0.4 mm inward, see the "
-    "next test); the hull metrics are set by movements not settled at 0.3 s (half of them) and "
-    "by direction sampling (over 36-46 directions: volume sd 1 cm3, extents sd 2-4 mm)"))
+    "measured, not noise (configs/default.toml with capsule and distraction limit, 40 "
+    "directions, 0.3 s): at 0.5 x max force the hull's volume (3.78 vs 3.01 cm3), opening "
+    "(+0.25 mm) and max distance (+0.29 mm) are larger; at 400 directions and 0.5 s the volume "
+    "is 7.13 vs 7.11 cm3 and opening, protrusion, retrusion are 1.3-2.1 mm larger (README). "
+    "Active and passive muscle forces both scale with pcsa, so muscle-limited borders barely "
+    "move (settled stopping points move inward, next test); the hull is set by movements still "
+    "moving at the end and by direction sampling"))
 def test_half_strength_envelope_is_no_larger(swept):
     """Every muscle at half its max force: volume and every hull extent no larger than the
     default's. Numerical noise of one envelope: repeated runs are bit-identical and mirrored
