@@ -225,7 +225,7 @@ def evaluate(kernel, p, R, v, w, a, hyoid, F6, K6, D6, H6, HK6, HD6, muscle_forc
             _accumulate(rh, e, active + passive, -max(df_dl, 0.0), -df_dldot, H6, HK6, HD6, g)
             muscle_wrench[i, :] = 0.0
         else:
-            moving = mobile and kernel.muscle_from_hyoid[i]
+            moving = kernel.muscle_from_hyoid[i]  # only ever set for a mobile hyoid
             if moving:  # a suprahyoid pulling from the moving hyoid
                 origin[0], origin[1], origin[2] = _point(Rh, ph, vh, wh,
                                                          kernel.muscle_hyoid_origin[i], rh, uh)
