@@ -49,6 +49,10 @@ def cmd_check(args) -> None:
           f"total max force left {sides['left']:.1f} N, right {sides['right']:.1f} N")
     print(f"  mandible mass: {cfg.mass_kg:g} kg; ligaments: {len(cfg.ligaments)}; "
           f"controller: {cfg.controller.objective.value}, {cfg.controller.lp.value}")
+    own = sum(m.insertion_body == "hyoid" for m in cfg.muscles)
+    print(f"  hyoid: {cfg.hyoid_mode.value}" + (
+        f", {cfg.hyoid.mass_kg:g} kg, {own} muscles of its own, synergy gain "
+        f"{cfg.hyoid.synergy_gain:g}" if cfg.hyoid else ""))
 
 
 def cmd_simulate(args) -> None:
