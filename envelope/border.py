@@ -11,6 +11,10 @@ from .model.dynamics import Kernel
 from .model.jaw import JawModel
 from .simulate import Movement, simulate
 
+#: clinical border (as the envelope metrics name it) -> the border movement that measures it
+MOVEMENT_OF_BORDER = {"opening": "opening", "protrusion": "protrusion",
+                      "retrusion": "retrusion", "laterotrusion_left": "laterodeviation_left",
+                      "laterotrusion_right": "laterodeviation_right"}
 #: movement name -> unit direction of its goal
 BORDER_DIRECTIONS = {
     "opening": (0.0, 0.0, -1.0),
@@ -71,6 +75,10 @@ def border_extents(table: pd.DataFrame) -> dict[str, float]:
     e = dict(zip(table["movement"], table["excursion_mm"]))
     z = dict(zip(table["movement"], table["incisor_z_mm"]))
     return {"max_opening_mm": -z["opening"], "max_opening_distance_mm": e["opening"],
-            "protrusion_mm": e["protrusion"], "retrusion_mm": e["retrusion"],
-            "laterotrusion_left_mm": e["laterodeviation_left"],
-            "laterotrusion_right_mm": e["laterodeviation_right"]}
+            **{f"{b}_mm": e[m] for b, m in MOVEMENT_OF_BORDER.items() if b != "opening"}}
+
+
+def border_limits_of(table: pd.DataFrame) -> dict[str, str]:
+    """``limits_<border>`` columns of metrics.csv from border.csv: what ended each movement."""
+    by_name = dict(zip(table["movement"], table["limited_by"]))
+    return {f"limits_{b}": by_name[m] for b, m in MOVEMENT_OF_BORDER.items()}

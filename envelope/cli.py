@@ -18,6 +18,7 @@ from .compare import CompareError, compare
 from .config import ConfigError, load_config
 from .explore import RunError, RunSettings
 from .model.jaw import JawModel
+from .progress import movement_bar
 from .result import HULL_CHOICES, border_outputs, build_result, simulate_outputs
 from .sweep import SweepError, parse_axis, run_sweep
 
@@ -78,10 +79,10 @@ def cmd_run(args) -> None:
     cfg = load_config(args.config)
     settings = RunSettings(args.directions, args.distance, args.duration)
     out = Path(args.out) if args.out else Path("results") / cfg.name
-    bar = _progress(settings.directions)
+    bar, update = movement_bar(settings.directions)
     try:
         manifest = build_result(cfg, settings, out, args.workers, args.backend, args.scheduler,
-                                args.hull, args.alpha, bar.update_to)
+                                args.hull, args.alpha, update)
     finally:
         bar.close()
     volume = pd.read_csv(out / "metrics.csv")["volume_cm3"].iloc[0]
@@ -116,20 +117,6 @@ def cmd_report(args) -> None:
         print(write_report(Path(args.result)))
     except ReportError as exc:
         raise UsageError(str(exc)) from None
-
-
-def _progress(total: int):
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, unit="movement", dynamic_ncols=True, file=sys.stderr)
-
-    def update_to(done: int, total_: int, failed: int) -> None:
-        bar.n = done
-        bar.set_postfix(failed=failed, refresh=False)
-        bar.refresh()
-
-    bar.update_to = update_to
-    return bar
 
 
 # -- parser -----------------------------------------------------------------------------------

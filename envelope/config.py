@@ -332,6 +332,21 @@ class _Checker:
         self.keys(where, table, schema, optional)
         return {k: self.value(f"{where}.{k}", table[k], schema[k]) for k in table}
 
+    def groups(self, key: str, names: list[str], known: set[str]) -> None:
+        """Every name in ``names`` is a muscle group of the config (else the nearest ones)."""
+        for g in names:
+            if g not in known:
+                near = difflib.get_close_matches(g, sorted(known), n=2)
+                self.fail(key, f"unknown muscle group {g!r}"
+                          + (f"; did you mean {' or '.join(near)}?" if near else ""))
+
+    def inertia(self, key: str, value: list) -> tuple[tuple[float, ...], ...]:
+        """A symmetric positive definite inertia tensor [kg mm^2] -> kg m^2."""
+        inertia = np.array(value)
+        if not np.allclose(inertia, inertia.T) or np.any(np.linalg.eigvalsh(inertia) <= 0):
+            self.fail(key, "expected a symmetric positive definite tensor")
+        return tuple(tuple(x * 1e-6 for x in r) for r in inertia.tolist())
+
     def profile(self, where: str, t: dict, prefix: str) -> Profile:
         u, h, s = (t[f"{prefix}anterior_mm"], t[f"{prefix}height_mm"], t[f"{prefix}slope"])
         if not (len(u) == len(h) == len(s)) or len(u) < 2:
@@ -399,14 +414,8 @@ def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
                              d["slack_length_mm"] / 1000, d["toe_strain"],
                              d["stiffness_n_per_strain"], d["damping_n_s_per_m"]))
     groups = {m.group for m in muscles}
-    for g in t["rest"]["tone_muscles"]:
-        if g not in groups:
-            near = difflib.get_close_matches(g, sorted(groups), n=2)
-            c.fail("rest.tone_muscles", f"unknown muscle group {g!r}"
-                   + (f"; did you mean {' or '.join(near)}?" if near else ""))
-    inertia = np.array(t["mandible"]["inertia_kg_mm2"])
-    if not np.allclose(inertia, inertia.T) or np.any(np.linalg.eigvalsh(inertia) <= 0):
-        c.fail("mandible.inertia_kg_mm2", "expected a symmetric positive definite tensor")
+    c.groups("rest.tone_muscles", t["rest"]["tone_muscles"], groups)
+    inertia = c.inertia("mandible.inertia_kg_mm2", t["mandible"]["inertia_kg_mm2"])
     mode = t["model"]["hyoid"]
     hyoid = _hyoid(c, raw, muscles, groups, mode)
     mmod, ctl, sim, j, th = (t["muscle_model"], t["controller"], t["simulation"], t["joint"],
@@ -419,7 +428,7 @@ def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
         raw=copy.deepcopy(raw),
         mass_kg=t["mandible"]["mass_kg"],
         centre_of_mass_m=mm(t["mandible"]["centre_of_mass_mm"]),
-        inertia_kg_m2=tuple(tuple(x * 1e-6 for x in r) for r in inertia.tolist()),
+        inertia_kg_m2=inertia,
         condyle_m=(mm(j["condyle_left_mm"]), mm(j["condyle_right_mm"])),
         joint_profile=c.profile("joint", j, "profile_"),
         joint_stiffness=j["contact_stiffness_n_per_m"],
@@ -481,16 +490,9 @@ def _hyoid(c: _Checker, raw: dict, muscles: list[Muscle], groups: set[str],
                        f"(insertion_body = 'hyoid'), e.g. {examples} from "
                        "shared/data/dynjaw/hyoid_muscles.csv; the config has none")
     for key in ("synergy_leaders", "synergy_followers"):
-        for g in h[key]:
-            if g not in groups:
-                near = difflib.get_close_matches(g, sorted(groups), n=2)
-                c.fail(f"hyoid.{key}", f"unknown muscle group {g!r}"
-                       + (f"; did you mean {' or '.join(near)}?" if near else ""))
-    inertia = np.array(h["inertia_kg_mm2"])
-    if not np.allclose(inertia, inertia.T) or np.any(np.linalg.eigvalsh(inertia) <= 0):
-        c.fail("hyoid.inertia_kg_mm2", "expected a symmetric positive definite tensor")
+        c.groups(f"hyoid.{key}", h[key], groups)
     return Hyoid(h["mass_kg"], mm(h["centre_of_mass_mm"]),
-                 tuple(tuple(x * 1e-6 for x in r) for r in inertia.tolist()),
+                 c.inertia("hyoid.inertia_kg_mm2", h["inertia_kg_mm2"]),
                  (h["tissue_stiffness_n_per_m"], h["tissue_damping_n_s_per_m"],
                   h["tissue_rotational_stiffness_n_m_per_rad"],
                   h["tissue_rotational_damping_n_m_s_per_rad"]),

@@ -116,10 +116,12 @@ def choose(ctl: Controller, cols: np.ndarray, fixed: np.ndarray, W: np.ndarray) 
     return solve_highs(cols, fixed, W, ctl.roll_moment_limit_n_m)
 
 
-def synergy(u: np.ndarray, leaders: np.ndarray, gain: float) -> float:
-    """Excitation of a hyoid muscle in synergy with the suprahyoid openers of its side:
-    ``gain`` times their mean excitation, at most 1 (docs/model.md, hyoid)."""
-    return min(1.0, gain * float(u[leaders].mean()))
+def apply_synergy(u: np.ndarray, pairs, gain: float) -> None:
+    """Set, in place, the excitation of the hyoid muscles that follow the suprahyoid openers:
+    for each ``(followers, leaders)`` index pair (one per side), ``gain`` times the leaders'
+    mean excitation, at most 1 (docs/controller.md, recruiting the hyoid muscles)."""
+    for followers, leaders in pairs:
+        u[followers] = min(1.0, gain * float(u[leaders].mean()))
 
 
 @njit(cache=True)

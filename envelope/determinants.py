@@ -125,15 +125,6 @@ def border_limits(rows: list[dict]) -> dict[str, str]:
     return out
 
 
-def border_movement_limits(table) -> dict[str, str]:
-    """``limits_<border>`` columns from border.csv rows (one movement per border)."""
-    by_name = dict(zip(table["movement"], table["limited_by"]))
-    names = {"opening": "opening", "protrusion": "protrusion", "retrusion": "retrusion",
-             "laterotrusion_left": "laterodeviation_left",
-             "laterotrusion_right": "laterodeviation_right"}
-    return {f"limits_{b}": by_name[names[b]] for b in BORDERS}
-
-
 METRIC_DESCRIPTIONS = {
     f"limits_{b}": f"what limits the {b.replace('_', ' ')} border: for envelope rows the factors "
                    f"shared by at least half of the stopping points within {BORDER_BAND_MM:g} mm"

@@ -18,6 +18,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import trimesh
 
 REPORT_NAME = "report.html"
 SUBFOLDERS = (".", "border")  # where figures and tables are looked for
@@ -119,28 +120,13 @@ def _meshes(folder: Path) -> list[dict]:
     for raw, names in groups.items():
         corners = _stl_triangles(raw, folder / names[0])
         vertices, index = np.unique(np.round(corners, 2), axis=0, return_inverse=True)
-        faces = index.reshape(-1, 3)
-        closed = _closed(faces)
-        if closed and _signed_volume(vertices, faces) < 0:
-            faces = faces[:, ::-1]
+        mesh = trimesh.Trimesh(vertices, index.reshape(-1, 3), process=False)
+        # closed and consistently wound: the canvas-2-D view may then skip back faces
+        closed = bool(mesh.is_watertight and mesh.is_winding_consistent)
+        faces = mesh.faces if not closed or mesh.volume > 0 else mesh.faces[:, ::-1]
         meshes.append({"name": " = ".join(names), "triangles": len(faces), "closed": closed,
                        "vertices": vertices.ravel().tolist(), "faces": faces.ravel().tolist()})
     return meshes
-
-
-def _closed(faces: np.ndarray) -> bool:
-    """Whether every edge joins two faces wound in opposite directions (closed and
-    consistently oriented: the canvas-2-D view may then skip the faces turned away)."""
-    n = int(faces.max()) + 1
-    edges = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64)
-    forward, reverse = edges[:, 0] * n + edges[:, 1], edges[:, 1] * n + edges[:, 0]
-    return len(np.unique(forward)) == len(forward) and \
-        np.array_equal(np.sort(forward), np.sort(reverse))
-
-
-def _signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
-    a, b, c = (vertices[faces[:, i]] for i in range(3))
-    return float(np.einsum("ij,ij->", a, np.cross(b, c))) / 6.0
 
 
 def _stl_triangles(raw: bytes, path: Path) -> np.ndarray:

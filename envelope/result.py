@@ -14,8 +14,8 @@ from typing import Callable
 import pandas as pd
 
 from . import export, hull, report
-from .border import border_extents, border_table, run_border
-from .determinants import border_limits, border_movement_limits
+from .border import border_extents, border_limits_of, border_table, run_border
+from .determinants import border_limits
 from .config import JawConfig
 from .explore import RunSettings, is_valid, run_envelope, run_key
 from .model.jaw import JawModel
@@ -86,7 +86,7 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
     btable = border_outputs(JawModel(cfg), out / "border", settings.goal_distance_mm,
                             subfolders=False)
     metric_rows.append({"source": "border_movements", **border_extents(btable),
-                        **border_movement_limits(btable)})
+                        **border_limits_of(btable)})
     export.write_csv(out / "metrics.csv", pd.DataFrame(metric_rows))
     hull.plot_posselt(points, meshes[primary], out / "posselt",
                       f"{cfg.name}: {len(points)} stopping points, {primary.value} hull",

@@ -131,8 +131,7 @@ def simulate(jaw: JawModel, goal_m: np.ndarray, duration_s: float | None = None,
             status, message = Status.LP_FAILED, f"t = {state.t:.4f} s: {exc}"
             break
         u = control.excitations(state.a, a_lo, a_hi, A, ctl.horizon_s, tau_a, tau_d)
-        for followers, leaders in jaw.synergy:
-            u[followers] = control.synergy(u, leaders, jaw.config.hyoid.synergy_gain)
+        control.apply_synergy(u, jaw.synergy, jaw.synergy_gain)
         # asked for the upper bound; would pull toward the goal if it could
         rec.record(jaw, state, out, u, A >= 1.0 - 1e-9, out.muscle_wrench @ W > 0.0)
         c = rec.incisor[rec.k - 1]

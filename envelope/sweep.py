@@ -14,7 +14,6 @@ from __future__ import annotations
 import copy
 import itertools
 import json
-import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -24,6 +23,7 @@ from matplotlib.figure import Figure
 from . import compare, export, overrides, report
 from .config import ConfigError, JawConfig, parse_config, read_toml
 from .explore import RunSettings, run_key
+from .progress import movement_bar
 from .result import build_result
 
 RUNS = "runs"
@@ -134,26 +134,13 @@ def _check_settings(out: Path, record: dict) -> None:
                              "another --out or the same settings (nothing was overwritten)")
 
 
-def _bar(label: str, total: int):
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, desc=label, unit="movement", dynamic_ncols=True, file=sys.stderr)
-
-    def update(done: int, total_: int, failed: int) -> None:
-        bar.n = done
-        bar.set_postfix(failed=failed, refresh=False)
-        bar.refresh()
-
-    return bar, update
-
-
 def _run(cfg: JawConfig, settings: RunSettings, folder: Path, workers: int,
          label: str) -> tuple[dict, compare.Envelope | None]:
     """One run of the sweep, computed or reused: its sweep.csv fields and its envelope (None if
     it failed)."""
     status = "reused"
     if not _complete(folder, run_key(cfg, settings)):
-        bar, update = _bar(label, settings.directions)
+        bar, update = movement_bar(settings.directions, label)
         try:
             build_result(cfg, settings, folder, workers, progress=update)
             status = "computed"

@@ -53,7 +53,7 @@ def test_mobile_hyoid_stays_put_at_rest(mobile):
     h0 = s.hyoid[:3].copy()
     mobile.advance(s, mobile.tone, 0.5)
     assert np.linalg.norm(s.hyoid[:3] - h0) < 0.2e-3
-    assert np.linalg.norm(s.hyoid[7:]) < 1e-6  # and is at rest
+    assert np.linalg.norm(s.hyoid[7:]) < 1e-6  # and is at rest (measured 5e-11 m/s)
 
 
 def test_suprahyoids_alone_lift_the_hyoid_toward_the_mandible(mobile):
@@ -69,7 +69,7 @@ def test_suprahyoids_alone_lift_the_hyoid_toward_the_mandible(mobile):
     before = gap(s)
     z0 = s.hyoid[2]
     mobile.advance(s, u, 0.05)
-    assert s.hyoid[2] - z0 > 1e-3  # rises more than 1 mm
+    assert s.hyoid[2] - z0 > 1e-3  # rises more than 1 mm in 50 ms (measured 15.3 mm)
     assert gap(s) < before - 1e-3  # toward the mandible
 
 
@@ -88,7 +88,8 @@ def test_a_suprahyoid_pulls_both_bodies_equally_and_oppositely(mobile):
         outs.append((out.F6.copy(), out.H6.copy()))
     d_mandible = outs[1][0][:3] - outs[0][0][:3]
     d_hyoid = outs[1][1][:3] - outs[0][1][:3]
-    assert np.linalg.norm(d_mandible) > 10.0
+    assert np.linalg.norm(d_mandible) > 10.0  # the pull is real (measured 134 N)
+    # equal to rounding: measured residual 8e-13 N on 134 N
     np.testing.assert_allclose(d_hyoid, -d_mandible, rtol=1e-12, atol=1e-9)
 
 
@@ -100,10 +101,14 @@ def test_mobile_hyoid_opens_wider_and_the_hyoid_descends_and_retreats(mobile_bor
     assert wide > fixed + 5.0  # clearly larger: measured 44.4 vs 31.1 mm down
     dh = (m.hyoid[-1] - m.rest_hyoid) * 1000
     assert dh[0] < -2.0 and dh[2] < -2.0  # down and back, as in life
-    assert abs(dh[1]) < 0.1  # a symmetric movement keeps the hyoid in the midline
+    # a symmetric goal keeps the hyoid in the midline (measured 4e-4 mm; dynjaw's inertia
+    # is slightly asymmetric and the bang-bang LP amplifies it, so not exactly 0)
+    assert abs(dh[1]) < 0.1
 
 
 def test_mobile_lateral_borders_are_mirror_images(mobile_border):
+    """Measured: 6e-11 m (incisor) and 6e-10 m (hyoid); 1e-7 m = 0.1 micrometre allows for
+    the rounding that the bang-bang LP amplifies, far below anatomy."""
     left, right = mobile_border["laterodeviation_left"], mobile_border["laterodeviation_right"]
     flip = np.array([1.0, -1.0, 1.0])
     np.testing.assert_allclose(left.final_displacement * flip, right.final_displacement,

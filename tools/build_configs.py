@@ -271,36 +271,51 @@ def landmark(rows, name) -> np.ndarray:
     return to_project([float(r["x_mm"]), float(r["y_mm"]), float(r["z_mm"])])
 
 
+def inertia_of(body: dict) -> np.ndarray:
+    """The inertia tensor of a bodies.csv row [kg mm^2], in the data frame."""
+    return np.array([
+        [float(body["Ixx"]), float(body["Ixy"]), float(body["Ixz"])],
+        [float(body["Ixy"]), float(body["Iyy"]), float(body["Iyz"])],
+        [float(body["Ixz"]), float(body["Iyz"]), float(body["Izz"])],
+    ])
+
+
+def fixed_end_first(r: dict, moving: str) -> tuple[np.ndarray, np.ndarray, str]:
+    """(origin, insertion, fixed body) of a muscle row with the origin at the end that does not
+    move with ``moving`` (the data give the higher end as the origin)."""
+    o = to_project([float(r[f"origin_{c}"]) for c in "xyz"])
+    i = to_project([float(r[f"insertion_{c}"]) for c in "xyz"])
+    if moving in r["origin_body"]:
+        return i, o, r["insertion_body"]
+    return o, i, r["origin_body"]
+
+
+def muscle_entry(name: str, origin_body: str, insertion_body: str, o, i, max_force_n: float,
+                 optimal_mm: float, max_mm: float, tendon_ratio: float, passive: float,
+                 source: str) -> dict:
+    """One [[muscles]] table (PCSA from the max force at 40 N/cm2)."""
+    return {"name": name, "origin_body": origin_body, "insertion_body": insertion_body,
+            "origin_mm": o, "insertion_mm": i, "pcsa_cm2": max_force_n / 40.0,
+            "optimal_length_mm": optimal_mm, "max_length_mm": max_mm,
+            "tendon_ratio": tendon_ratio, "passive_fraction": passive, "source": source}
+
+
 def dynjaw_muscles(data: Path) -> list[dict]:
     out = []
     for r in read(data / "dynjaw/muscles.csv"):
         if r["in_default_muscleList"] != "1":
             continue
-        o = to_project([float(r[f"origin_{c}"]) for c in "xyz"])
-        i = to_project([float(r[f"insertion_{c}"]) for c in "xyz"])
-        fixed_body = r["origin_body"]
-        if r["origin_body"] == "jaw":  # suprahyoids: dynjaw's origin is the mandible end
-            o, i = i, o
-            fixed_body = r["insertion_body"]
+        # suprahyoids: dynjaw's origin is the mandible end
+        o, i, fixed_body = fixed_end_first(r, "jaw")
         body = "hyoid" if fixed_body == "hyoid" else "skull"
-        name = f"{DYNJAW_NAMES[r['name']]}_{r['side']}"
-        out.append({
-            "name": name,
-            "origin_body": body,
-            "insertion_body": "mandible",
-            "origin_mm": o,
-            "insertion_mm": i,
-            "pcsa_cm2": float(r["max_force_N"]) / 40.0,
-            "optimal_length_mm": float(r["optLen_effective_mm"]),
-            "max_length_mm": float(r["maxLen_effective_mm"]),
-            "tendon_ratio": float(r["tendon_ratio"]),
-            "passive_fraction": float(r["passive_fraction"]),
-            "source": (
-                f"shared/data/dynjaw/muscles.csv row '{r['name']},{r['side']}' ({r['source']}); "
-                "pcsa = max_force_N / 40 N/cm2; optimal length = rest length as the source "
-                f"resets it; origin = the fixed ({body}) end; frame mapped (x,y,z) = (-y,x,z)."
-            ),
-        })
+        out.append(muscle_entry(
+            f"{DYNJAW_NAMES[r['name']]}_{r['side']}", body, "mandible", o, i,
+            float(r["max_force_N"]), float(r["optLen_effective_mm"]),
+            float(r["maxLen_effective_mm"]), float(r["tendon_ratio"]),
+            float(r["passive_fraction"]),
+            f"shared/data/dynjaw/muscles.csv row '{r['name']},{r['side']}' ({r['source']}); "
+            "pcsa = max_force_N / 40 N/cm2; optimal length = rest length as the source "
+            f"resets it; origin = the fixed ({body}) end; frame mapped (x,y,z) = (-y,x,z)."))
     return out
 
 
@@ -400,44 +415,26 @@ def hyoid_muscles(data: Path) -> list[dict]:
     dyn = {r["name"]: r for r in read(data / "dynjaw/muscles.csv")}
     out = []
     for r in read(data / "dynjaw/hyoid_muscles.csv"):
-        o = to_project([float(r[f"origin_{c}"]) for c in "xyz"])
-        i = to_project([float(r[f"insertion_{c}"]) for c in "xyz"])
-        fixed_body = r["origin_body"]
-        if r["origin_body"] == "hyoid":  # depressors: the fixed end is the lower one
-            o, i = i, o
-            fixed_body = r["insertion_body"]
+        o, i, fixed_body = fixed_end_first(r, "hyoid")  # depressors: the lower end is fixed
         body = "skull" if fixed_body == "maxilla" else fixed_body
         ratio_row = dyn.get(r["name"], dyn["anterior digastric"])
         ratio = float(ratio_row["maxLen_over_optLen"])
-        out.append({
-            "name": f"{HYOID_MUSCLE_NAMES[r['name']]}_{r['side']}",
-            "origin_body": body,
-            "insertion_body": "hyoid",
-            "origin_mm": o,
-            "insertion_mm": i,
-            "pcsa_cm2": float(r["max_force_N"]) / 40.0,
-            "optimal_length_mm": float(r["rest_length_mm"]),
-            "max_length_mm": float(r["rest_length_mm"]) * ratio,
-            "tendon_ratio": float(r["tendon_ratio"]),
-            "passive_fraction": float(ratio_row["passive_fraction"]),
-            "source": (
-                f"shared/data/dynjaw/hyoid_muscles.csv row '{r['name']},{r['side']}' "
-                f"({r['source']}); pcsa = max_force_N / 40 N/cm2; optimal length = rest length; "
-                f"max/optimal length ratio {ratio:g} and passive fraction from "
-                f"shared/data/dynjaw/muscles.csv row '{ratio_row['name']}' (the source's value "
-                "for its hyoid muscles); origin = the fixed end; frame mapped (x,y,z) = (-y,x,z)."
-            ),
-        })
+        rest = float(r["rest_length_mm"])
+        out.append(muscle_entry(
+            f"{HYOID_MUSCLE_NAMES[r['name']]}_{r['side']}", body, "hyoid", o, i,
+            float(r["max_force_N"]), rest, rest * ratio, float(r["tendon_ratio"]),
+            float(ratio_row["passive_fraction"]),
+            f"shared/data/dynjaw/hyoid_muscles.csv row '{r['name']},{r['side']}' "
+            f"({r['source']}); pcsa = max_force_N / 40 N/cm2; optimal length = rest length; "
+            f"max/optimal length ratio {ratio:g} and passive fraction from "
+            f"shared/data/dynjaw/muscles.csv row '{ratio_row['name']}' (the source's value "
+            "for its hyoid muscles); origin = the fixed end; frame mapped (x,y,z) = (-y,x,z)."))
     return out
 
 
 def hyoid_table(data: Path) -> dict:
     body = next(r for r in read(data / "dynjaw/bodies.csv") if r["body"] == "hyoid")
-    Ia = np.array([
-        [float(body["Ixx"]), float(body["Ixy"]), float(body["Ixz"])],
-        [float(body["Ixy"]), float(body["Iyy"]), float(body["Iyz"])],
-        [float(body["Ixz"]), float(body["Iyz"]), float(body["Izz"])],
-    ])
+    Ia = inertia_of(body)
     return {
         "mass_kg": float(body["mass_kg"]),
         "centre_of_mass_mm": to_project([float(body[f"com_{c}_mm"]) for c in "xyz"]),
@@ -470,11 +467,7 @@ def build_default(data: Path, mobile: bool = False) -> str:
     body = next(r for r in read(data / "dynjaw/bodies.csv")
                 if r["body"] == "jaw" and r["frame"].startswith("Amira"))
     com = to_project([float(body[f"com_{c}_mm"]) for c in "xyz"])
-    Ia = np.array([
-        [float(body["Ixx"]), float(body["Ixy"]), float(body["Ixz"])],
-        [float(body["Ixy"]), float(body["Iyy"]), float(body["Iyz"])],
-        [float(body["Ixz"]), float(body["Iyz"]), float(body["Izz"])],
-    ])
+    Ia = inertia_of(body)
     inertia = R_DATA @ Ia @ R_DATA.T
     cl, cr = landmark(lm, "ltmj_condyle_point"), landmark(lm, "rtmj_condyle_point")
     incisor = landmark(lm, "lower_incisor")
@@ -560,43 +553,24 @@ def build_cey(data: Path) -> str:
         if short not in CEY_NAMES:
             continue  # stylohyoid: skull to hyoid, no action on the mandible with a fixed hyoid
         name = f"{CEY_NAMES[short]}_{r['side']}"
-        o = to_project([float(r[f"origin_{c}"]) for c in "xyz"])
-        i = to_project([float(r[f"insertion_{c}"]) for c in "xyz"])
-        fixed = r["origin_body"]
-        if "mandible" in r["origin_body"]:
-            o, i = i, o
-            fixed = r["insertion_body"]
+        o, i, fixed = fixed_end_first(r, "mandible")
         body = "hyoid" if "hyoid" in fixed else "skull"
         ref = dyn[name]
         rest = float(np.linalg.norm(o - i))
         src_m.append(ref["insertion_mm"])
         dst_m.append(i)
-        muscles.append({
-            "name": name,
-            "origin_body": body,
-            "insertion_body": "mandible",
-            "origin_mm": o,
-            "insertion_mm": i,
-            "pcsa_cm2": float(r["max_force_N"]) / 40.0,
-            "optimal_length_mm": rest,
-            "max_length_mm": rest * ref["max_length_mm"] / ref["optimal_length_mm"],
-            "tendon_ratio": ref["tendon_ratio"],
-            "passive_fraction": float(r["passive_fraction"]),
-            "source": (
-                f"shared/data/cey/muscles.csv row '{r['name']}' ({CEY}); pcsa = max_force_N / "
-                "40 N/cm2; optimal length = rest origin-insertion distance; tendon ratio and "
-                "max/optimal length ratio from the dynjaw muscle of the same name (cey has none)"
-            ),
-        })
+        muscles.append(muscle_entry(
+            name, body, "mandible", o, i, float(r["max_force_N"]), rest,
+            rest * ref["max_length_mm"] / ref["optimal_length_mm"], ref["tendon_ratio"],
+            float(r["passive_fraction"]),
+            f"shared/data/cey/muscles.csv row '{r['name']}' ({CEY}); pcsa = max_force_N / "
+            "40 N/cm2; optimal length = rest origin-insertion distance; tendon ratio and "
+            "max/optimal length ratio from the dynjaw muscle of the same name (cey has none)"))
     R, t, rms = kabsch(np.array(src_m), np.array(dst_m))
     lm = read(data / "dynjaw/landmarks.csv")
     body = next(r for r in read(data / "dynjaw/bodies.csv")
                 if r["body"] == "jaw" and r["frame"].startswith("Amira"))
-    Ia = np.array([
-        [float(body["Ixx"]), float(body["Ixy"]), float(body["Ixz"])],
-        [float(body["Ixy"]), float(body["Iyy"]), float(body["Iyz"])],
-        [float(body["Ixz"]), float(body["Iyz"]), float(body["Izz"])],
-    ])
+    Ia = inertia_of(body)
     inertia = R @ (R_DATA @ Ia @ R_DATA.T) @ R.T
     com = R @ to_project([float(body[f"com_{c}_mm"]) for c in "xyz"]) + t
 

@@ -215,6 +215,7 @@ def evaluate(kernel, p, R, v, w, a, hyoid, F6, K6, D6, H6, HK6, HD6, muscle_forc
     rh = np.empty(3)
     uh = np.empty(3)
     origin = np.empty(3)
+    pull = np.empty(3)  # direction of a suprahyoid's pull on the hyoid (toward the mandible)
     for i in range(kernel.muscle_origin.shape[0]):
         if kernel.muscle_on_hyoid[i]:
             # the hyoid's own muscles: a fixed origin pulling a hyoid point
@@ -240,7 +241,8 @@ def evaluate(kernel, p, R, v, w, a, hyoid, F6, K6, D6, H6, HK6, HD6, muscle_forc
             _accumulate(r, e, active + passive, -max(df_dl, 0.0), -df_dldot, F6, K6, D6, g)
             muscle_wrench[i, :] = g
             if moving:  # the same force pulls the hyoid toward the mandible
-                _accumulate(rh, -e, active + passive, -max(df_dl, 0.0), -df_dldot, H6, HK6,
+                pull[0], pull[1], pull[2] = -e[0], -e[1], -e[2]
+                _accumulate(rh, pull, active + passive, -max(df_dl, 0.0), -df_dldot, H6, HK6,
                             HD6, g)
         muscle_gain[i] = gain
         muscle_force[i] = active + passive

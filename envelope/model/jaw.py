@@ -224,6 +224,7 @@ class JawModel:
         self.synergy = [] if hy is None else [
             (self.indices(*hy.synergy_followers, side=s), self.indices(*hy.synergy_leaders, side=s))
             for s in ("left", "right")]
+        self.synergy_gain = hy.synergy_gain if hy else 0.0
         self._rest: State | None = None
 
     # -- states -------------------------------------------------------------------------------
