@@ -23,7 +23,7 @@ from numba import njit
 
 from ..model.dynamics import advance, body_point, evaluate
 from ..model.jaw import CONTACT_NAMES, TOOTH_CONTACTS, WALL_NAMES, JawModel, State
-from ..model.rigid import orientation_angles, quat_to_matrix
+from ..model.rigid import orientation_angles
 from . import lp, simplex
 
 
@@ -198,9 +198,9 @@ class Samples(NamedTuple):
 def _record(rec, i, t, x, task, u, A, W, ws):
     """Store sample ``i`` at time ``t``: the state ``x`` and the evaluation ``ws`` at it, the
     excitations ``u``, the LP's decision ``A`` and objective ``W``."""
-    p, q, a, hyoid = x.p, x.q, x.a, x.hyoid
+    p, a, hyoid = x.p, x.a, x.hyoid
     incisor_body, condyle_body = task.incisor_body, task.condyle_body
-    R = quat_to_matrix(q)
+    R = ws.rotation
     rec.time[i] = t
     for k in range(3):
         rec.incisor[i, k] = p[k] + R[k, 0] * incisor_body[0] + R[k, 1] * incisor_body[1] \
@@ -256,10 +256,10 @@ def _settled(incisor, k, window, drift, spread):
 
 
 @njit(cache=True)
-def _slow(rec, i, x, incisor_body, distance, interval):
-    """Whether the jaw is slow at control instant ``i``: the incisor and the hyoid moved less
-    than ``distance`` [m] over the last control interval [s], and the incisor's velocity now
-    would carry it less far over the next."""
+def _slow(rec, i, x, R, incisor_body, distance, interval):
+    """Whether the jaw is slow at control instant ``i`` (the state ``x``, its rotation ``R``):
+    the incisor and the hyoid moved less than ``distance`` [m] over the last control interval
+    [s], and the incisor's velocity now would carry it less far over the next."""
     if distance <= 0.0:
         return False
     for track in (rec.incisor, rec.hyoid):
@@ -268,7 +268,7 @@ def _slow(rec, i, x, incisor_body, distance, interval):
         if d0 * d0 + d1 * d1 + d2 * d2 >= distance * distance:
             return False
     r, u = np.empty(3), np.empty(3)  # u: the incisor's velocity
-    body_point(quat_to_matrix(x.q), x.p, x.v, x.w, incisor_body, r, u)
+    body_point(R, x.p, x.v, x.w, incisor_body, r, u)
     return (u @ u) * interval * interval < distance * distance
 
 
@@ -310,8 +310,8 @@ def _run(kernel, x, task, ctl, stop, clock, rec, ws):
         if i == clock.n_ctrl:
             return i + 1, REACHED if reached else (STOPPED if settled else NOT_SETTLED), \
                 lp_status
-        if i > 0 and _slow(rec, i, x, task.incisor_body, clock.slow_speed * interval,
-                           interval):
+        if i > 0 and _slow(rec, i, x, ws.rotation, task.incisor_body,
+                           clock.slow_speed * interval, interval):
             advance(kernel, x, u, interval / clock.slow_nsub, clock.slow_nsub, True, ws)
         else:
             advance(kernel, x, u, clock.dt, clock.nsub, True, ws)

@@ -42,7 +42,7 @@ from .muscle import (
     passive_force_length,
     passive_force_length_slope,
 )
-from .rigid import quat_integrate, quat_to_matrix, world_inertia
+from .rigid import quat_integrate_into, quat_to_matrix_into, world_inertia_into
 
 
 class Kernel(NamedTuple):
@@ -119,9 +119,11 @@ class StateArrays(NamedTuple):
 class Workspace(NamedTuple):
     """What one evaluation leaves (SI): each body's wrench about its centre of mass with its
     stiffness and damping, the force of every element, each muscle's length, unit wrench on
-    the mandible and active force per unit activation, the gaps of the contacts then the walls
-    (negative = overlap) and the generalised direction (n, r x n) of every element's force on
-    the mandible (contacts, walls, ligaments). Preallocated, filled in place."""
+    the mandible (and on the hyoid) and active force per unit activation, the gaps of the
+    contacts then the walls (negative = overlap), the generalised direction (n, r x n) of
+    every element's force on the mandible (contacts, walls, ligaments) and each body's
+    rotation matrix; then the step's work arrays. Preallocated, filled in place: the hot
+    loop makes no arrays."""
 
     F6: np.ndarray  # (6,) mandible wrench [N, N m]
     K6: np.ndarray  # (6, 6) its stiffness
@@ -133,22 +135,29 @@ class Workspace(NamedTuple):
     muscle_active: np.ndarray
     muscle_passive: np.ndarray
     muscle_length: np.ndarray  # (n,) [m]
-    muscle_wrench: np.ndarray  # (n, 6) unit wrench about the centre of mass
+    muscle_wrench: np.ndarray  # (n, 6) unit wrench on the mandible about its centre of mass
+    hyoid_wrench: np.ndarray  # (n, 6) unit wrench on the hyoid (zero: not attached to it)
     muscle_gain: np.ndarray  # (n,) active force per unit activation [N]
     contact_force: np.ndarray  # (c,) contacts [N]
     wall_force: np.ndarray  # (w,) fossa walls [N]
     ligament_force: np.ndarray  # (l,) [N]
     gap: np.ndarray  # (c + w,) [m]
     element_g: np.ndarray  # (c + w + l, 6)
+    rotation: np.ndarray  # (3, 3) the mandible's, mandible frame -> skull frame
+    hyoid_rotation: np.ndarray  # (3, 3) the hyoid's
+    step_inertia: np.ndarray  # (3, 3) work arrays of the step
+    step_matrix: np.ndarray  # (6, 6)
+    step_vector: np.ndarray  # (6,)
 
     @staticmethod
     def empty(n_muscles: int, n_contacts: int, n_walls: int, n_ligaments: int) -> "Workspace":
         z = np.zeros
         return Workspace(z(6), z((6, 6)), z((6, 6)), z(6), z((6, 6)), z((6, 6)),
                          z(n_muscles), z(n_muscles), z(n_muscles), z(n_muscles),
-                         z((n_muscles, 6)), z(n_muscles), z(n_contacts), z(n_walls),
-                         z(n_ligaments), z(n_contacts + n_walls),
-                         z((n_contacts + n_walls + n_ligaments, 6)))
+                         z((n_muscles, 6)), z((n_muscles, 6)), z(n_muscles), z(n_contacts),
+                         z(n_walls), z(n_ligaments), z(n_contacts + n_walls),
+                         z((n_contacts + n_walls + n_ligaments, 6)), np.eye(3), np.eye(3),
+                         z((3, 3)), z((6, 6)), z(6))
 
 
 @njit(cache=True, inline="always")
@@ -164,36 +173,43 @@ def body_point(R, p, v, w, x_body, r, u):
 
 
 @njit(cache=True, inline="always")
-def _line(R, p, v, w, x_body, fixed, r, u, e):
-    """A straight line from a mandible point to a fixed point: fills ``r``, ``u`` (see
-    :func:`body_point`) and the unit vector ``e`` toward the fixed point; returns the length
-    [m]."""
-    x0, x1, x2 = body_point(R, p, v, w, x_body, r, u)
-    e[0] = fixed[0] - x0
-    e[1] = fixed[1] - x1
-    e[2] = fixed[2] - x2
-    length = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
-    e /= length
-    return length
+def _point_at(R, p, v, w, X, i):
+    """Row ``i`` of the body-frame points ``X`` (k, 3) [m] on a body at ``R``, ``p`` moving
+    with ``v``, ``w``: its offset r from the centre of mass, its velocity u and its world
+    position, as nine scalars (no arrays made in the hot loop)."""
+    x0, x1, x2 = X[i, 0], X[i, 1], X[i, 2]
+    r0 = R[0, 0] * x0 + R[0, 1] * x1 + R[0, 2] * x2
+    r1 = R[1, 0] * x0 + R[1, 1] * x1 + R[1, 2] * x2
+    r2 = R[2, 0] * x0 + R[2, 1] * x1 + R[2, 2] * x2
+    u0 = v[0] + w[1] * r2 - w[2] * r1
+    u1 = v[1] + w[2] * r0 - w[0] * r2
+    u2 = v[2] + w[0] * r1 - w[1] * r0
+    return r0, r1, r2, u0, u1, u2, p[0] + r0, p[1] + r1, p[2] + r2
 
 
 @njit(cache=True, inline="always")
-def _direction(r, n, g):
-    """Fill ``g`` with the generalised direction (n, r x n) of a unit force ``n`` at ``r``."""
-    g[0], g[1], g[2] = n[0], n[1], n[2]
-    g[3] = r[1] * n[2] - r[2] * n[1]
-    g[4] = r[2] * n[0] - r[0] * n[2]
-    g[5] = r[0] * n[1] - r[1] * n[0]
+def _unit(e0, e1, e2):
+    """The unit vector along (e0, e1, e2) and its length."""
+    length = math.sqrt(e0 ** 2 + e1 ** 2 + e2 ** 2)
+    return e0 / length, e1 / length, e2 / length, length
 
 
 @njit(cache=True, inline="always")
-def _accumulate(r, n, magnitude, dmag_dpos, dmag_dvel, F6, K6, D6, g):
-    """Add a force ``magnitude * n`` acting at ``r`` (relative to the centre of mass) to the
-    wrench ``F6``, and its rank-one stiffness/damping along the generalised direction
-    g = (n, r x n) to ``K6``/``D6`` (dmag_* are derivatives of the magnitude with respect to the
-    point's displacement/velocity along ``n``; only the upper triangles are updated).
-    ``g`` receives the generalised direction."""
-    _direction(r, n, g)
+def _set_direction(G, row, r0, r1, r2, n0, n1, n2):
+    """Row ``row`` of ``G`` := the generalised direction g = (n, r x n) of a unit force n at
+    r; returns g as a tuple."""
+    g = (n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0)
+    for k in range(6):
+        G[row, k] = g[k]
+    return g
+
+
+@njit(cache=True, inline="always")
+def _add_force(g, magnitude, dmag_dpos, dmag_dvel, F6, K6, D6):
+    """Add a force ``magnitude`` along the generalised direction ``g`` (n, r x n; a tuple) to
+    the wrench ``F6``, and its rank-one stiffness/damping g g^T to ``K6``/``D6`` (dmag_* are
+    the magnitude's derivatives with respect to the point's displacement/velocity along n;
+    only the upper triangles are updated)."""
     for i in range(6):
         F6[i] += magnitude * g[i]
     if dmag_dpos != 0.0 or dmag_dvel != 0.0:
@@ -264,19 +280,22 @@ def evaluate(kernel, x, ws):
     (gravity included, gyroscopic term excluded), its stiffness ``K6`` and damping ``D6``, the
     same for the hyoid (``H6``, ``HK6``, ``HD6``: its own muscles, the suprahyoids' pull and,
     when mobile, its tissue), the force of every element [N], each muscle's unit wrench on the
-    mandible ``muscle_wrench`` (n, 6; zero for the hyoid's own muscles) and active force per
-    unit activation ``muscle_gain`` [N] at its present length and velocity, the gaps of the
-    contacts then the walls [m] (negative = overlap), and the generalised direction
-    ``(n, r x n)`` of every element's force on the mandible, loaded or not (``element_g``:
-    contacts, walls, ligaments; n the unit direction of its push or pull, r its point
-    relative to the centre of mass)."""
+    mandible ``muscle_wrench`` (n, 6; zero for the hyoid's own muscles) and on the hyoid
+    ``hyoid_wrench`` and active force per unit activation ``muscle_gain`` [N] at its present
+    length and velocity, the gaps of the contacts then the walls [m] (negative = overlap), the
+    generalised direction ``(n, r x n)`` of every element's force on the mandible, loaded or
+    not (``element_g``: contacts, walls, ligaments; n the unit direction of its push or pull,
+    r its point relative to the centre of mass), and both bodies' rotation matrices (which
+    :func:`integrate` steps from)."""
     p, v, w, a, hyoid = x.p, x.v, x.w, x.a, x.hyoid
-    R = quat_to_matrix(x.q)
+    R = ws.rotation
+    quat_to_matrix_into(x.q, R)
     F6, K6, D6, H6, HK6, HD6 = ws.F6, ws.K6, ws.D6, ws.H6, ws.HK6, ws.HD6
     muscle_force, muscle_active, muscle_passive = ws.muscle_force, ws.muscle_active, \
         ws.muscle_passive
     muscle_length, muscle_wrench, muscle_gain = ws.muscle_length, ws.muscle_wrench, \
         ws.muscle_gain
+    hyoid_wrench = ws.hyoid_wrench
     profile_force, wall_force, ligament_force = ws.contact_force, ws.wall_force, \
         ws.ligament_force
     gap_out, element_g = ws.gap, ws.element_g
@@ -292,49 +311,48 @@ def evaluate(kernel, x, ws):
         F6[3 + k] -= kernel.body_damping[1] * w[k]
         D6[k, k] -= kernel.body_damping[0]
         D6[3 + k, 3 + k] -= kernel.body_damping[1]
-    mobile = kernel.hyoid_mobile
-    if mobile:
+    if kernel.hyoid_mobile:
         _hyoid_tissue(kernel, hyoid, H6, HK6, HD6)
-    ph = hyoid[0:3]
-    Rh = quat_to_matrix(hyoid[3:7])
-    vh = hyoid[7:10]
-    wh = hyoid[10:13]
-    r = np.empty(3)
-    u = np.empty(3)
-    e = np.empty(3)
-    g = np.empty(6)
-    rh = np.empty(3)
-    uh = np.empty(3)
-    origin = np.empty(3)
-    pull = np.empty(3)  # direction of a suprahyoid's pull on the hyoid (toward the mandible)
-    for i in range(kernel.muscle_origin.shape[0]):
+    ph, vh, wh = hyoid[0:3], hyoid[7:10], hyoid[10:13]
+    Rh = ws.hyoid_rotation
+    quat_to_matrix_into(hyoid[3:7], Rh)
+    origin, insertion = kernel.muscle_origin, kernel.muscle_insertion
+    for i in range(origin.shape[0]):
         if kernel.muscle_on_hyoid[i]:
             # the hyoid's own muscles: a fixed origin pulling a hyoid point
-            length = _line(Rh, ph, vh, wh, kernel.muscle_insertion[i], kernel.muscle_origin[i],
-                           rh, uh, e)
-            ldot = -(e[0] * uh[0] + e[1] * uh[1] + e[2] * uh[2])
+            r0, r1, r2, u0, u1, u2, x0, x1, x2 = _point_at(Rh, ph, vh, wh, insertion, i)
+            e0, e1, e2, length = _unit(origin[i, 0] - x0, origin[i, 1] - x1,
+                                       origin[i, 2] - x2)
+            ldot = -(e0 * u0 + e1 * u1 + e2 * u2)
             active, passive, gain, df_dl, df_dldot = _muscle(kernel, i, length, ldot, a[i])
-            _accumulate(rh, e, active + passive, -max(df_dl, 0.0), -df_dldot, H6, HK6, HD6, g)
+            g = _set_direction(hyoid_wrench, i, r0, r1, r2, e0, e1, e2)
+            _add_force(g, active + passive, -max(df_dl, 0.0), -df_dldot,
+                       H6, HK6, HD6)
             muscle_wrench[i, :] = 0.0
         else:
             moving = kernel.muscle_from_hyoid[i]  # only ever set for a mobile hyoid
             if moving:  # a suprahyoid pulling from the moving hyoid
-                origin[0], origin[1], origin[2] = body_point(Rh, ph, vh, wh,
-                                                         kernel.muscle_hyoid_origin[i], rh, uh)
+                h0, h1, h2, hu0, hu1, hu2, o0, o1, o2 = _point_at(
+                    Rh, ph, vh, wh, kernel.muscle_hyoid_origin, i)
             else:
-                origin[:] = kernel.muscle_origin[i]
-            length = _line(R, p, v, w, kernel.muscle_insertion[i], origin, r, u, e)
-            ldot = -(e[0] * u[0] + e[1] * u[1] + e[2] * u[2])
+                h0 = h1 = h2 = hu0 = hu1 = hu2 = 0.0
+                o0, o1, o2 = origin[i, 0], origin[i, 1], origin[i, 2]
+            r0, r1, r2, u0, u1, u2, x0, x1, x2 = _point_at(R, p, v, w, insertion, i)
+            e0, e1, e2, length = _unit(o0 - x0, o1 - x1, o2 - x2)
+            ldot = -(e0 * u0 + e1 * u1 + e2 * u2)
             if moving:
-                ldot += e[0] * uh[0] + e[1] * uh[1] + e[2] * uh[2]
+                ldot += e0 * hu0 + e1 * hu1 + e2 * hu2
             active, passive, gain, df_dl, df_dldot = _muscle(kernel, i, length, ldot, a[i])
             # moving the insertion along e shortens the muscle: d(length) = -d(x . e)
-            _accumulate(r, e, active + passive, -max(df_dl, 0.0), -df_dldot, F6, K6, D6, g)
-            muscle_wrench[i, :] = g
+            g = _set_direction(muscle_wrench, i, r0, r1, r2, e0, e1, e2)
+            _add_force(g, active + passive, -max(df_dl, 0.0), -df_dldot,
+                       F6, K6, D6)
             if moving:  # the same force pulls the hyoid toward the mandible
-                pull[0], pull[1], pull[2] = -e[0], -e[1], -e[2]
-                _accumulate(rh, pull, active + passive, -max(df_dl, 0.0), -df_dldot, H6, HK6,
-                            HD6, g)
+                g = _set_direction(hyoid_wrench, i, h0, h1, h2, -e0, -e1, -e2)
+                _add_force(g, active + passive, -max(df_dl, 0.0), -df_dldot,
+                           H6, HK6, HD6)
+            else:
+                hyoid_wrench[i, :] = 0.0
         muscle_gain[i] = gain
         muscle_force[i] = active + passive
         muscle_active[i] = active
@@ -343,9 +361,9 @@ def evaluate(kernel, x, ws):
     n_profiles = kernel.profile_point.shape[0]
     n_walls = kernel.wall_point.shape[0]
     for c in range(n_profiles):
-        x0, x1, x2 = body_point(R, p, v, w, kernel.profile_point[c], r, u)
+        r0, r1, r2, u0, u1, u2, x0, x1, x2 = _point_at(R, p, v, w, kernel.profile_point, c)
         k = kernel.profile_count[c]
-        gap, e[0], e[1], e[2] = surface_gap(
+        gap, e0, e1, e2 = surface_gap(
             x0 - kernel.profile_rest[c, 0], x1 - kernel.profile_rest[c, 1],
             x2 - kernel.profile_rest[c, 2] + kernel.profile_shift[c],
             kernel.profile_direction[c], kernel.profile_curvature[c],
@@ -353,84 +371,85 @@ def evaluate(kernel, x, ws):
             kernel.profile_slopes[c, :k])
         sign = kernel.profile_sign[c]  # a distraction limit holds the point above the profile
         gap *= sign
-        e *= sign
-        f = penalty_force(gap, e[0] * u[0] + e[1] * u[1] + e[2] * u[2],
+        e0, e1, e2 = e0 * sign, e1 * sign, e2 * sign
+        f = penalty_force(gap, e0 * u0 + e1 * u1 + e2 * u2,
                           kernel.profile_stiffness[c], kernel.profile_damping[c])
         profile_force[c] = f
         gap_out[c] = gap
-        _direction(r, e, element_g[c])
+        g = _set_direction(element_g, c, r0, r1, r2, e0, e1, e2)
         if f > 0.0:
-            _accumulate(r, e, f, -kernel.profile_stiffness[c], -kernel.profile_damping[c],
-                        F6, K6, D6, g)
-    for c in range(kernel.wall_point.shape[0]):
-        x0, x1, x2 = body_point(R, p, v, w, kernel.wall_point[c], r, u)
-        nrm = kernel.wall_normal[c]
-        o = kernel.wall_origin[c]
-        gap = nrm[0] * (x0 - o[0]) + nrm[1] * (x1 - o[1]) + nrm[2] * (x2 - o[2])
-        f = penalty_force(gap, nrm[0] * u[0] + nrm[1] * u[1] + nrm[2] * u[2],
-                          kernel.wall_stiffness[c], kernel.wall_damping[c])
+            _add_force(g, f, -kernel.profile_stiffness[c],
+                       -kernel.profile_damping[c], F6, K6, D6)
+    normal, wall_origin = kernel.wall_normal, kernel.wall_origin
+    for c in range(n_walls):
+        r0, r1, r2, u0, u1, u2, x0, x1, x2 = _point_at(R, p, v, w, kernel.wall_point, c)
+        n0, n1, n2 = normal[c, 0], normal[c, 1], normal[c, 2]
+        gap = (n0 * (x0 - wall_origin[c, 0]) + n1 * (x1 - wall_origin[c, 1])
+               + n2 * (x2 - wall_origin[c, 2]))
+        f = penalty_force(gap, n0 * u0 + n1 * u1 + n2 * u2, kernel.wall_stiffness[c],
+                          kernel.wall_damping[c])
         wall_force[c] = f
         gap_out[n_profiles + c] = gap
-        _direction(r, nrm, element_g[n_profiles + c])
+        row = n_profiles + c
+        g = _set_direction(element_g, row, r0, r1, r2, n0, n1, n2)
         if f > 0.0:
-            _accumulate(r, nrm, f, -kernel.wall_stiffness[c], -kernel.wall_damping[c],
-                        F6, K6, D6, g)
-    for i in range(kernel.ligament_skull.shape[0]):
-        length = _line(R, p, v, w, kernel.ligament_mandible[i], kernel.ligament_skull[i], r, u, e)
+            _add_force(g, f, -kernel.wall_stiffness[c], -kernel.wall_damping[c],
+                       F6, K6, D6)
+    skull = kernel.ligament_skull
+    for i in range(skull.shape[0]):
+        r0, r1, r2, u0, u1, u2, x0, x1, x2 = _point_at(R, p, v, w, kernel.ligament_mandible, i)
+        e0, e1, e2, length = _unit(skull[i, 0] - x0, skull[i, 1] - x1, skull[i, 2] - x2)
         f, df = blankevoort_force(length, kernel.ligament_slack[i],
                                   kernel.ligament_toe_strain[i], kernel.ligament_stiffness[i])
         damping = 0.0
         if f > 0.0:
             damping = kernel.ligament_damping[i]
-            f = max(0.0, f - damping * (e[0] * u[0] + e[1] * u[1] + e[2] * u[2]))
+            f = max(0.0, f - damping * (e0 * u0 + e1 * u1 + e2 * u2))
         ligament_force[i] = f
-        _direction(r, e, element_g[n_profiles + n_walls + i])
+        row = n_profiles + n_walls + i
+        g = _set_direction(element_g, row, r0, r1, r2, e0, e1, e2)
         if f > 0.0:
-            _accumulate(r, e, f, -df, -damping, F6, K6, D6, g)
-    for M in (K6, D6, HK6, HD6):
-        _symmetrise(M)
+            _add_force(g, f, -df, -damping, F6, K6, D6)
+    _symmetrise(K6)
+    _symmetrise(D6)
+    _symmetrise(HK6)
+    _symmetrise(HD6)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _solve_spd6(A, b):
-    """Solve the symmetric positive definite 6x6 system A x = b by Cholesky."""
-    L = np.zeros((6, 6))
+    """Solve the symmetric positive definite 6x6 system A x = b by Cholesky, in place: the
+    lower triangle of ``A`` becomes the factor, ``b`` the solution."""
     for i in range(6):
         for j in range(i + 1):
             s = A[i, j]
             for k in range(j):
-                s -= L[i, k] * L[j, k]
-            if i == j:
-                L[i, i] = math.sqrt(s)
-            else:
-                L[i, j] = s / L[j, j]
-    y = np.empty(6)
+                s -= A[i, k] * A[j, k]
+            A[i, j] = math.sqrt(s) if i == j else s / A[j, j]
     for i in range(6):
         s = b[i]
         for k in range(i):
-            s -= L[i, k] * y[k]
-        y[i] = s / L[i, i]
-    x = np.empty(6)
+            s -= A[i, k] * b[k]
+        b[i] = s / A[i, i]
     for i in range(5, -1, -1):
-        s = y[i]
+        s = b[i]
         for k in range(i + 1, 6):
-            s -= L[k, i] * x[k]
-        x[i] = s / L[i, i]
-    return x
+            s -= A[k, i] * b[k]
+        b[i] = s / A[i, i]
 
 
 @njit(cache=True)
-def _step_body(mass, inertia_body, p, q, v, w, dt, F6, K6, D6):
-    """One linearly implicit step of one rigid body, in place (``F6`` is modified)."""
-    inertia = world_inertia(quat_to_matrix(q), inertia_body)
-    Iw = np.empty(3)
-    for i in range(3):
-        Iw[i] = inertia[i, 0] * w[0] + inertia[i, 1] * w[1] + inertia[i, 2] * w[2]
-    F6[3] -= w[1] * Iw[2] - w[2] * Iw[1]
-    F6[4] -= w[2] * Iw[0] - w[0] * Iw[2]
-    F6[5] -= w[0] * Iw[1] - w[1] * Iw[0]
-    A = np.empty((6, 6))
-    rhs = np.empty(6)
+def _step_body(mass, inertia_body, p, q, v, w, dt, F6, K6, D6, R, inertia, A, rhs):
+    """One linearly implicit step of one rigid body, in place, at its rotation ``R`` (what
+    :func:`evaluate` left; ``F6`` is modified; ``inertia`` (3, 3), ``A`` (6, 6) and ``rhs``
+    (6,) are work arrays)."""
+    world_inertia_into(R, inertia_body, inertia)
+    Iw0 = inertia[0, 0] * w[0] + inertia[0, 1] * w[1] + inertia[0, 2] * w[2]
+    Iw1 = inertia[1, 0] * w[0] + inertia[1, 1] * w[1] + inertia[1, 2] * w[2]
+    Iw2 = inertia[2, 0] * w[0] + inertia[2, 1] * w[1] + inertia[2, 2] * w[2]
+    F6[3] -= w[1] * Iw2 - w[2] * Iw1  # the gyroscopic moment, w x (I w)
+    F6[4] -= w[2] * Iw0 - w[0] * Iw2
+    F6[5] -= w[0] * Iw1 - w[1] * Iw0
     for i in range(6):
         kv = 0.0
         for j in range(6):
@@ -441,12 +460,12 @@ def _step_body(mass, inertia_body, p, q, v, w, dt, F6, K6, D6):
         A[i, i] += mass
         for j in range(3):
             A[3 + i, 3 + j] += inertia[i, j]
-    dV = _solve_spd6(A, rhs)
+    _solve_spd6(A, rhs)  # rhs := dV
     for k in range(3):
-        v[k] += dV[k]
-        w[k] += dV[3 + k]
+        v[k] += rhs[k]
+        w[k] += rhs[3 + k]
         p[k] += dt * v[k]
-    q[:] = quat_integrate(q, w, dt)
+    quat_integrate_into(q, w, dt)
 
 
 @njit(cache=True, inline="always")
@@ -455,11 +474,13 @@ def integrate(kernel, x, excitation, dt, ws):
     wrenches, stiffnesses and dampings that :func:`evaluate` left in ``ws`` at this state
     (its ``F6``, ``H6`` are modified), with the given excitations held. The hyoid moves only
     when mobile."""
-    _step_body(kernel.mass, kernel.inertia_body, x.p, x.q, x.v, x.w, dt, ws.F6, ws.K6, ws.D6)
+    _step_body(kernel.mass, kernel.inertia_body, x.p, x.q, x.v, x.w, dt, ws.F6, ws.K6, ws.D6,
+               ws.rotation, ws.step_inertia, ws.step_matrix, ws.step_vector)
     if kernel.hyoid_mobile:
         h = x.hyoid
         _step_body(kernel.hyoid_mass, kernel.hyoid_inertia_body, h[0:3], h[3:7], h[7:10],
-                   h[10:13], dt, ws.H6, ws.HK6, ws.HD6)
+                   h[10:13], dt, ws.H6, ws.HK6, ws.HD6, ws.hyoid_rotation, ws.step_inertia,
+                   ws.step_matrix, ws.step_vector)
     activation_step(x.a, excitation, dt, kernel.activation_time_constant,
                     kernel.deactivation_time_constant)
 

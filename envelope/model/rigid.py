@@ -15,10 +15,9 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrix of a unit quaternion."""
+def quat_to_matrix_into(q: np.ndarray, R: np.ndarray) -> None:
+    """Fill the 3x3 ``R`` with the rotation matrix of the unit quaternion ``q``."""
     w, x, y, z = q[0], q[1], q[2], q[3]
-    R = np.empty((3, 3))
     R[0, 0] = 1 - 2 * (y * y + z * z)
     R[0, 1] = 2 * (x * y - w * z)
     R[0, 2] = 2 * (x * z + w * y)
@@ -28,22 +27,36 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     R[2, 0] = 2 * (x * z - w * y)
     R[2, 1] = 2 * (y * z + w * x)
     R[2, 2] = 1 - 2 * (x * x + y * y)
+
+
+@njit(cache=True, inline="always")
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a unit quaternion."""
+    R = np.empty((3, 3))
+    quat_to_matrix_into(q, R)
     return R
 
 
 @njit(cache=True, inline="always")
+def world_inertia_into(R: np.ndarray, inertia_body: np.ndarray, out: np.ndarray) -> None:
+    """Fill the 3x3 ``out`` with the inertia tensor in the skull frame, ``R I_body R^T``,
+    written out (for 3x3 matrices a call into BLAS costs more than the arithmetic)."""
+    for i in range(3):
+        ri0 = R[i, 0] * inertia_body[0, 0] + R[i, 1] * inertia_body[1, 0] \
+            + R[i, 2] * inertia_body[2, 0]
+        ri1 = R[i, 0] * inertia_body[0, 1] + R[i, 1] * inertia_body[1, 1] \
+            + R[i, 2] * inertia_body[2, 1]
+        ri2 = R[i, 0] * inertia_body[0, 2] + R[i, 1] * inertia_body[1, 2] \
+            + R[i, 2] * inertia_body[2, 2]
+        for j in range(3):
+            out[i, j] = ri0 * R[j, 0] + ri1 * R[j, 1] + ri2 * R[j, 2]
+
+
+@njit(cache=True, inline="always")
 def world_inertia(R: np.ndarray, inertia_body: np.ndarray) -> np.ndarray:
-    """The inertia tensor in the skull frame, ``R I_body R^T``, written out (for 3x3 matrices
-    a call into BLAS costs more than the arithmetic)."""
-    RI = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            RI[i, j] = (R[i, 0] * inertia_body[0, j] + R[i, 1] * inertia_body[1, j]
-                        + R[i, 2] * inertia_body[2, j])
+    """The inertia tensor in the skull frame, ``R I_body R^T``."""
     out = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = RI[i, 0] * R[j, 0] + RI[i, 1] * R[j, 1] + RI[i, 2] * R[j, 2]
+    world_inertia_into(R, inertia_body, out)
     return out
 
 
@@ -65,21 +78,30 @@ def inverse3(M: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def quat_integrate(q: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
-    """Advance ``q`` by the skull-frame angular velocity ``omega`` [rad/s] held for ``dt`` [s]
-    (exact exponential map), renormalised."""
+def quat_integrate_into(q: np.ndarray, omega: np.ndarray, dt: float) -> None:
+    """Advance ``q`` in place by the skull-frame angular velocity ``omega`` [rad/s] held for
+    ``dt`` [s] (exact exponential map), renormalised."""
     th = math.sqrt(omega[0] ** 2 + omega[1] ** 2 + omega[2] ** 2) * dt
     if th < 1e-14:
-        return q.copy()
+        return
     s = math.sin(0.5 * th) / (th / dt)
     dw, dx, dy, dz = math.cos(0.5 * th), s * omega[0], s * omega[1], s * omega[2]
     w, x, y, z = q[0], q[1], q[2], q[3]
-    out = np.empty(4)
-    out[0] = dw * w - dx * x - dy * y - dz * z
-    out[1] = dw * x + dx * w + dy * z - dz * y
-    out[2] = dw * y - dx * z + dy * w + dz * x
-    out[3] = dw * z + dx * y - dy * x + dz * w
-    return out / math.sqrt(np.sum(out * out))
+    q[0] = dw * w - dx * x - dy * y - dz * z
+    q[1] = dw * x + dx * w + dy * z - dz * y
+    q[2] = dw * y - dx * z + dy * w + dz * x
+    q[3] = dw * z + dx * y - dy * x + dz * w
+    norm = math.sqrt(0.0 + q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    for k in range(4):
+        q[k] /= norm
+
+
+@njit(cache=True)
+def quat_integrate(q: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
+    """``q`` advanced as :func:`quat_integrate_into` does, as a new array."""
+    out = q.copy()
+    quat_integrate_into(out, omega, dt)
+    return out
 
 
 @njit(cache=True)
