@@ -238,19 +238,20 @@ def _settled(incisor, k, window, drift, spread):
     fixed point by less than ``spread``)."""
     if k + 1 < 2 * window:
         return False
-    now = np.zeros(3)
-    before = np.zeros(3)
+    now0 = now1 = now2 = 0.0  # the means of the last window and of the one before
+    before0 = before1 = before2 = 0.0
     for j in range(k + 1 - window, k + 1):
-        now += incisor[j]
-        before += incisor[j - window]
-    now /= window
-    before /= window
-    d = now - before
-    if d @ d > drift * drift:
+        now0, now1, now2 = now0 + incisor[j, 0], now1 + incisor[j, 1], now2 + incisor[j, 2]
+        b = j - window
+        before0, before1, before2 = (before0 + incisor[b, 0], before1 + incisor[b, 1],
+                                     before2 + incisor[b, 2])
+    now0, now1, now2 = now0 / window, now1 / window, now2 / window
+    d0, d1, d2 = now0 - before0 / window, now1 - before1 / window, now2 - before2 / window
+    if d0 * d0 + d1 * d1 + d2 * d2 > drift * drift:
         return False
     for j in range(k + 1 - window, k + 1):
-        d = incisor[j] - now
-        if d @ d > spread * spread:
+        d0, d1, d2 = incisor[j, 0] - now0, incisor[j, 1] - now1, incisor[j, 2] - now2
+        if d0 * d0 + d1 * d1 + d2 * d2 > spread * spread:
             return False
     return True
 
