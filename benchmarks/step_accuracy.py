@@ -1,8 +1,10 @@
 """How the integration step moves the envelope: `make bench-accuracy`.
 
 Runs the envelope of a config (default configs/default.toml) with several steppings, each
-``STEP`` or ``STEP/SLOW_STEP@SPEED`` (ms, ms, mm/s: ``simulation.time_step_s``, and
-``slow_time_step_s`` while the incisor and the hyoid move slower than ``slow_speed_mm_per_s``),
+``STEP``, ``STEP/SLOW_STEP@SPEED`` or ``STEP:ENVELOPE_STEP/SLOW_STEP@SPEED`` (ms, ms, mm/s:
+``simulation.time_step_s``, ``envelope_time_step_s`` for the envelope's movements (the border
+movements keep ``time_step_s``), and ``slow_time_step_s`` while the incisor and the hyoid move
+slower than ``slow_speed_mm_per_s``),
 with the same goals (``--directions`` over the sphere plus the midline circle, no refinement),
 and compares each with the first as the reference: the stopping points of the directions
 settled in both (median, 95th percentile and largest distance, mm), the alpha shape's volume
@@ -28,11 +30,15 @@ XYZ = ["incisor_x_mm", "incisor_y_mm", "incisor_z_mm"]
 
 
 def stepping(text: str) -> dict[str, float]:
-    """``0.1`` or ``0.1/0.5@20`` (ms, ms, mm/s) as the ``[simulation]`` keys it sets."""
-    step, _, rest = text.partition("/")
+    """``0.1``, ``0.1/0.5@20`` or ``0.1:0.2/0.5@50`` (ms, ms, mm/s) as the ``[simulation]``
+    keys it sets: the step, after a colon the envelope movements' fast step (else the same),
+    after the slash the slow step and its speed (else none)."""
+    steps, _, rest = text.partition("/")
+    step, _, envelope = steps.partition(":")
     slow, _, speed = (rest or f"{step}@1").partition("@")  # one step: the slow one the same
     return {"time_step_s": float(step) / 1000, "slow_time_step_s": float(slow) / 1000,
-            "slow_speed_mm_per_s": float(speed)}
+            "slow_speed_mm_per_s": float(speed),
+            "envelope_time_step_s": float(envelope or step) / 1000}
 
 
 def envelope_at(config: str, variant: str, directions: int, midline: int, workers: int,

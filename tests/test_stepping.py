@@ -1,6 +1,7 @@
 """The step of the integration while the jaw is slow (``simulation.slow_time_step_s`` below
 ``slow_speed_mm_per_s``): taken only where the jaw is slow, the same equilibria and border
-points as the fine step, and its config keys checked."""
+points as the fine step, and its config keys checked; the envelope's movements take
+``envelope_time_step_s`` in their fast phases, the border movements ``time_step_s``."""
 
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ from envelope.config.loader import parse_config, read_toml
 from envelope.config.schema import ConfigError
 from envelope.control.movement import simulate
 from envelope.explore.border import BORDER_DIRECTIONS
+from envelope.explore.run import run_direction
+from envelope.explore.settings import RunSettings
 from envelope.model.jaw import JawModel
 
 
@@ -87,4 +90,28 @@ def test_bad_slow_stepping_is_refused_naming_the_key(simulation, words):
         if key not in simulation:
             raw["simulation"].pop(key, None)
     with pytest.raises(ConfigError, match=words):
+        parse_config(raw, "c.toml")
+
+
+def test_the_envelope_movements_take_the_envelope_step_and_the_border_movements_the_step(jaw):
+    """An envelope movement (a row of endpoints.csv) is the movement at
+    ``envelope_time_step_s``, to the digit; a single movement (``simulate``, as the border
+    movements run) steps at ``time_step_s`` and ends elsewhere by more than rounding."""
+    sim = jaw.config.simulation
+    assert sim.envelope_time_step_s > sim.time_step_s
+    direction = (0.6, 0.0, -0.8)
+    goal = np.array(direction) * RunSettings().goal_distance_mm / 1000
+    row = run_direction(jaw.config.raw, "koolstra2001.toml", RunSettings(), 0, direction)
+    envelope = simulate(jaw, goal, time_step_s=sim.envelope_time_step_s).displacement[-1]
+    single = simulate(jaw, goal).displacement[-1]
+    end = np.array([row[f"incisor_{c}_mm"] for c in "xyz"]) / 1000
+    assert np.abs(end - envelope).max() < 1e-9
+    assert np.abs(end - single).max() > 1e-7
+
+
+@pytest.mark.parametrize("step", [5e-5, 1e-3])
+def test_an_envelope_step_outside_the_step_and_the_slow_step_is_refused(step):
+    raw = read_toml(KOOLSTRA_TOML)
+    raw["simulation"]["envelope_time_step_s"] = step
+    with pytest.raises(ConfigError, match="envelope_time_step_s.*expected between"):
         parse_config(raw, "c.toml")

@@ -409,13 +409,17 @@ def simulation_table() -> dict:
         "divergence_penetration_mm": 5.0,
         "slow_time_step_s": 5.0e-4,
         "slow_speed_mm_per_s": 50.0,
+        "envelope_time_step_s": 2.0e-4,
         "source": (
             "step 0.1 ms: convergence study in tests/test_integrator.py and docs/model.md; "
             "0.5 ms while the incisor and the hyoid move slower than 50 mm/s (resting or "
             "hunting on a border, quasi-static: the step's fixed point is the exact "
             "equilibrium): the accuracy study of docs/validation.md (benchmarks/"
             "step_accuracy.py: stopping points, volume and clinical measures against a 0.05 ms "
-            "reference as close as the 0.1 ms step's); "
+            "reference as close as the 0.1 ms step's); 0.2 ms in the fast phases of the "
+            "envelope's movements, which are read where they stop (the border movements, read "
+            "along their paths for the hinge opening and the condyle's path, keep 0.1 ms): the "
+            "same study, stopping points and volume within its bounds; "
             "0.5 s movements: method.md section 4; reached: within 0.3 mm of the goal (the 2001 "
             "model's feasible goal, method.md section 6) and slower than 2 mm/s. Settled: the "
             "mean incisor position over the last 0.1 s moved less than 0.1 mm from the 0.1 s "

@@ -276,6 +276,11 @@ def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
         c.fail("simulation.slow_time_step_s", f"expected between simulation.time_step_s "
                f"({sim['time_step_s']:g}) and controller.control_interval_s "
                f"({ctl['control_interval_s']:g}), got {slow_step:g}")
+    envelope_step = sim.get("envelope_time_step_s", sim["time_step_s"])
+    if not sim["time_step_s"] <= envelope_step <= slow_step:
+        c.fail("simulation.envelope_time_step_s", f"expected between simulation.time_step_s "
+               f"({sim['time_step_s']:g}) and simulation.slow_time_step_s ({slow_step:g}), "
+               f"got {envelope_step:g}")
     if ("slow_time_step_s" in sim) != ("slow_speed_mm_per_s" in sim):
         c.fail("simulation.slow_time_step_s", "give both slow_time_step_s and "
                "slow_speed_mm_per_s (the step while the jaw moves slower than that speed), "
@@ -355,7 +360,8 @@ def parse_config(raw: dict, path: str = "<config>") -> JawConfig:
             divergence_displacement_m=sim["divergence_displacement_mm"] / 1000,
             divergence_penetration_m=sim["divergence_penetration_mm"] / 1000,
             slow_time_step_s=slow_step,
-            slow_speed_m_per_s=sim.get("slow_speed_mm_per_s", 0.0) / 1000),
+            slow_speed_m_per_s=sim.get("slow_speed_mm_per_s", 0.0) / 1000,
+            envelope_time_step_s=envelope_step),
         assumed=_assumed(c, raw),
     )
 

@@ -115,6 +115,9 @@ class Simulation:
     #: (resting or hunting on a border: quasi-static); ``time_step_s`` and 0: one step always
     slow_time_step_s: float
     slow_speed_m_per_s: float
+    #: the fast step of the envelope's movements, which are read where they stop (the border
+    #: movements and single movements, read along their paths, take ``time_step_s``)
+    envelope_time_step_s: float
 
 
 @dataclass(frozen=True)

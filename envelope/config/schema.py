@@ -83,7 +83,8 @@ SCHEMA: dict[str, dict[str, Any]] = {
                    "still_distance_mm": "pos", "settle_spread_mm": "pos", "extension_s": "nonneg",
                    "divergence_displacement_mm": "pos",
                    "divergence_penetration_mm": "pos", "slow_time_step_s": "pos",
-                   "slow_speed_mm_per_s": "pos", "source": "str"},
+                   "slow_speed_mm_per_s": "pos", "envelope_time_step_s": "pos",
+                   "source": "str"},
 }
 HYOID_SCHEMA: dict[str, Any] = {
     "mass_kg": "pos", "centre_of_mass_mm": "vec3", "inertia_kg_mm2": "mat3",
@@ -120,7 +121,7 @@ LIGAMENT_SCHEMA: dict[str, Any] = {
 OPTIONAL = {"meta": {"label", "description", "frame", "length_unit"},
             "muscle_model": {"optimal_sarcomere_length_um"},
             "muscles": {*MUSCLE_LENGTHS, *MUSCLE_ARCHITECTURE},
-            "simulation": {"slow_time_step_s", "slow_speed_mm_per_s"}}
+            "simulation": {"slow_time_step_s", "slow_speed_mm_per_s", "envelope_time_step_s"}}
 ORIGIN_BODIES = ("skull", "hyoid", "thyroid", "sternum")  # all fixed but a mobile hyoid
 INSERTION_BODIES = ("mandible", "hyoid")
 DEPRESSOR_ORIGINS = ("thyroid", "sternum")
@@ -277,6 +278,7 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "simulation.still_speed_mm_per_s": (0.0, 50.0),
     "simulation.slow_time_step_s": (0.0, 0.01),  # as the step
     "simulation.slow_speed_mm_per_s": (0.0, 1000.0),  # a fast opening: about 1 m/s
+    "simulation.envelope_time_step_s": (0.0, 0.01),  # as the step
     # the settle rule compares the mean positions of two windows: at least 10 ms (10 control
     # instants at 1 ms; 1e-300 s would call every movement settled at once), at most the 0.5 s
     # of a movement (the default 0.1 s)

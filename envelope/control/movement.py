@@ -361,26 +361,30 @@ def prepare(jaw: JawModel) -> None:
 
 
 def simulate(jaw: JawModel, goal_m: np.ndarray, duration_s: float | None = None,
-             stop_early: bool = True, start: State | None = None) -> Trajectory:
+             stop_early: bool = True, start: State | None = None,
+             time_step_s: float | None = None) -> Trajectory:
     """Run one movement toward ``goal_m``, a displacement [m] of the incisor from rest.
 
     It starts at rest, or from ``start`` (the ``end_state`` of an earlier movement: a second
     goal for the same jaw, its clock running on); displacements are from rest either way.
+    ``time_step_s`` is the step of its fast phases (default: the config's
+    ``simulation.time_step_s``; the envelope's movements take ``envelope_time_step_s``).
     The first movement of a process compiles the model (:func:`compile_notice`).
     """
     with compile_notice():
-        return _simulate(jaw, goal_m, duration_s, stop_early, start)
+        return _simulate(jaw, goal_m, duration_s, stop_early, start, time_step_s)
 
 
 def _simulate(jaw: JawModel, goal_m: np.ndarray, duration_s: float | None, stop_early: bool,
-              start: State | None) -> Trajectory:
+              start: State | None, time_step_s: float | None) -> Trajectory:
     cfg = jaw.config
     ctl, sim = cfg.controller, cfg.simulation
     duration = sim.duration_s if duration_s is None else duration_s
     goal_m = np.asarray(goal_m, dtype=float)
     rest = jaw.snapshot(jaw.settle_rest())
     state = jaw.settle_rest() if start is None else start.copy()
-    nsub = max(1, int(round(ctl.control_interval_s / sim.time_step_s)))
+    step = sim.time_step_s if time_step_s is None else time_step_s
+    nsub = max(1, int(round(ctl.control_interval_s / step)))
     dt = ctl.control_interval_s / nsub
     # a movement still moving at the nominal duration gets the extension (when stopping early)
     total = duration + (sim.extension_s if stop_early else 0.0)

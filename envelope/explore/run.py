@@ -95,7 +95,8 @@ def run_direction(raw: dict, path: str, settings: RunSettings, direction_id: int
            "direction_z": u[2]}
     try:
         jaw = _jaw(raw, path)
-        m = simulate(jaw, u * settings.goal_distance_mm / 1000.0, settings.duration_s)
+        m = simulate(jaw, u * settings.goal_distance_mm / 1000.0, settings.duration_s,
+                     time_step_s=jaw.config.simulation.envelope_time_step_s)
         row.update(endpoint_row(m, jaw.config.simulation.still_window_s))
         row.update(movement_limits(m, jaw.kernel))
         row.update(movement_holding(m, jaw.kernel))
