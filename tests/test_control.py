@@ -122,6 +122,41 @@ def test_contact_aware_reactions_are_taken_only_where_needed(jaw):
             assert slack[row] <= 1e-7 * (1.0 + abs(h[row]))
 
 
+@pytest.mark.parametrize("lp_form", [control.CONTACT_AWARE, control.ROLL_LIMITED])
+def test_warm_started_lp_gives_the_cold_decision(jaw, lp_form):
+    """The movement loop's LP in its LPWork, started from the previous control instant's
+    basis, gives at each instant what a cold solve in fresh arrays gives (control.choose),
+    and does start warm; control_problem's arrays are fill_problem's."""
+    params = control.control_params(jaw)._replace(lp_form=lp_form, roll_limit=0.5)
+    goal_m = np.array([0.04, 0.02, -0.03])
+    rest = jaw.snapshot(jaw.settle_rest()).incisor
+    out = jaw.workspace()
+    lw = control.lp_work(jaw.n_muscles, out.element_g.shape[0])
+    state = jaw.settle_rest()
+    warm = 0
+    for i in range(40):
+        if i:
+            jaw.advance(state, lw.u, 1e-3)
+        x = state.arrays()
+        evaluate(jaw.kernel, x, out)
+        control.fill_problem(jaw.kernel, x, jaw.incisor_body, rest + goal_m, params, out, lw)
+        for fresh, kept in zip(control.control_problem(jaw.kernel, x, jaw.incisor_body,
+                                                       rest + goal_m, params, out),
+                               (lw.cols, lw.fixed, lw.W, lw.a_lo, lw.a_hi)):
+            np.testing.assert_array_equal(fresh, kept)
+        status = control.choose_into(params, jaw.kernel, out, lw)
+        A, status_cold = control.choose(params, jaw.kernel, state.q, lw.cols, lw.fixed, lw.W,
+                                        out)
+        assert status == status_cold == simplex.OPTIMAL
+        np.testing.assert_allclose(lw.A, A, rtol=0, atol=1e-7)  # the simplex's tolerance
+        warm += int(lw.tableau.stats[simplex.WARM])
+        control.excitations(state.a, lw.a_lo, lw.a_hi, lw.A, params.horizon,
+                            jaw.kernel.activation_time_constant,
+                            jaw.kernel.deactivation_time_constant, lw.u)
+        control.apply_synergy(lw.u, params.followers, params.leaders, params.synergy_gain)
+    assert warm > 20
+
+
 def test_goal_down_recruits_openers_and_opens(jaw):
     m = simulate(jaw, np.array([0.0, 0.0, -0.06]), 0.15, stop_early=False)
     openers = jaw.indices(*OPENERS)

@@ -37,7 +37,10 @@ LP forms (``controller.lp``; docs/controller.md derives and compares them):
 * ``roll_limited``: the paper's LP with |roll moment of R| <= ``roll_moment_limit_n_m``.
 
 Every form is solved by compiled code: the closed form, or the bounded-variable simplex of
-:mod:`envelope.control.simplex` (checked against HiGHS in the tests).
+:mod:`envelope.control.simplex` (checked against HiGHS in the tests). The movement loop builds
+and solves the LP in the preallocated arrays of an :class:`LPWork`, each simplex started from
+the previous control instant's optimal basis where that is still primal feasible
+(:func:`choose_into`): the same optimum, usually without a pivot.
 """
 
 from __future__ import annotations
@@ -52,7 +55,6 @@ from numba import njit
 from ..config.schema import LPForm, Objective
 from ..model.jaw import CONTACT_NAMES, TOOTH_CONTACTS, WALL_NAMES, JawModel
 from ..model.muscle import excitation_for
-from ..model.rigid import inverse3, quat_to_matrix, world_inertia
 from . import simplex
 
 #: the objectives and LP forms as the compiled code knows them
@@ -106,6 +108,55 @@ def element_kinds(n_ligaments: int) -> np.ndarray:
     return kinds
 
 
+class LPWork(NamedTuple):
+    """Preallocated arrays of the control LP, once per movement: the problem (filled by
+    :func:`fill_problem`), the ``contact_aware`` rows over at most every element (contacts,
+    walls, ligaments: a row and a reaction column each), the simplex's tableau and the last
+    optimal basis to start the next solve from (:func:`choose_into`)."""
+
+    cols: np.ndarray  # (6, n) wrench per unit decision [N, N m]
+    fixed: np.ndarray  # (6,) decision-free resultant [N, N m]
+    W: np.ndarray  # (6,) objective vector
+    a_lo: np.ndarray  # (n,) reachable activation bounds
+    a_hi: np.ndarray
+    A: np.ndarray  # (n,) the decision, muscle factors in [0, 1]
+    u: np.ndarray  # (n,) the excitations that realise it
+    R: np.ndarray  # (3, 3) the mandible's orientation
+    inv_inertia: np.ndarray  # (3, 3) its inverse inertia in the skull frame [1/(kg m^2)]
+    scratch: np.ndarray  # (3, 3)
+    mg: np.ndarray  # (6,) M^-1 g of one element
+    c: np.ndarray  # (n + E,) objective over x = (A, lambda)
+    G: np.ndarray  # (E, n + E) rows G x <= h
+    h: np.ndarray  # (E,)
+    upper: np.ndarray  # (n + E,) bounds of x
+    rows: np.ndarray  # (E,) int64: the element of each row
+    reactions: np.ndarray  # (E,) int64: the element of each reaction column
+    row_of: np.ndarray  # (E,) int64: each element's row, -1 if none
+    reaction_of: np.ndarray  # (E,) int64: each element's reaction column, -1 if none
+    tableau: simplex.Tableau
+    basis: np.ndarray  # (E,) int64: the last optimal basis, as ids that do not depend on
+    #                   which elements are loaded: muscle i is i, the reaction of element e
+    #                   n + e, the slack of its row n + E + e
+    size: np.ndarray  # (1,) int64: its number of rows, -1 when there is none to start from
+    was_row: np.ndarray  # (E,) bool: the elements that had a row then
+    was_upper: np.ndarray  # (n,) bool: the muscles at their upper bound then
+
+
+@njit(cache=True)
+def lp_work(n, n_elements):
+    """An :class:`LPWork` for ``n`` muscles and ``n_elements`` contacts, walls and
+    ligaments, with no basis to start from."""
+    E = max(n_elements, 2)  # the roll_limited form has two rows
+    return LPWork(np.zeros((6, n)), np.zeros(6), np.zeros(6), np.zeros(n), np.zeros(n),
+                  np.zeros(n), np.zeros(n), np.zeros((3, 3)), np.zeros((3, 3)),
+                  np.zeros((3, 3)), np.zeros(6), np.zeros(n + E), np.zeros((E, n + E)),
+                  np.zeros(E), np.zeros(n + E), np.zeros(E, dtype=np.int64),
+                  np.zeros(E, dtype=np.int64), np.zeros(E, dtype=np.int64),
+                  np.zeros(E, dtype=np.int64), simplex.tableau(E, n + E),
+                  np.zeros(E, dtype=np.int64), np.full(1, -1, dtype=np.int64),
+                  np.zeros(E, dtype=np.bool_), np.zeros(n, dtype=np.bool_))
+
+
 @njit(cache=True)
 def control_problem(kernel, x, incisor_body, goal, ctl, ws):
     """Build the control LP at the state ``x`` (:class:`~envelope.model.dynamics.StateArrays`)
@@ -115,45 +166,105 @@ def control_problem(kernel, x, incisor_body, goal, ctl, ws):
 
     Returns ``(cols, fixed, W, a_lo, a_hi)``: the wrench per unit decision ``cols`` (6, n), the
     decision-free resultant ``fixed`` (6, every muscle at its lower bound), the objective
-    vector ``W`` (6) and the reachable activation bounds.
+    vector ``W`` (6) and the reachable activation bounds (fresh arrays; :func:`fill_problem`
+    writes them into an :class:`LPWork`).
     """
+    lw = lp_work(x.a.shape[0], 0)
+    fill_problem(kernel, x, incisor_body, goal, ctl, ws, lw)
+    return lw.cols, lw.fixed, lw.W, lw.a_lo, lw.a_hi
+
+
+@njit(cache=True)
+def fill_problem(kernel, x, incisor_body, goal, ctl, ws, lw):
+    """:func:`control_problem` into ``lw.cols``, ``lw.fixed``, ``lw.W``, ``lw.a_lo`` and
+    ``lw.a_hi`` (an :class:`LPWork`); also leaves the orientation in ``lw.R``."""
     p, q, v, w, a = x.p, x.q, x.v, x.w, x.a
     F6, muscle_wrench, muscle_gain = ws.F6, ws.muscle_wrench, ws.muscle_gain
     horizon, weights, moment_scale, floor = ctl.horizon, ctl.weights, ctl.moment_scale, ctl.floor
     tau_a, tau_d = kernel.activation_time_constant, kernel.deactivation_time_constant
-    a_lo = floor + np.maximum(a - floor, 0.0) * math.exp(-horizon / tau_d)
-    a_hi = 1.0 - (1.0 - a) * math.exp(-horizon / tau_a)
-    # muscle force is linear in activation at the present length and velocity
+    cols, fixed, W, a_lo, a_hi = lw.cols, lw.fixed, lw.W, lw.a_lo, lw.a_hi
+    decay_d, decay_a = math.exp(-horizon / tau_d), math.exp(-horizon / tau_a)
     n = a.shape[0]
-    cols = np.empty((6, n))
-    fixed = F6.copy()
+    for i in range(n):
+        a_lo[i] = floor[i] + max(a[i] - floor[i], 0.0) * decay_d
+        a_hi[i] = 1.0 - (1.0 - a[i]) * decay_a
+    # muscle force is linear in activation at the present length and velocity
+    for k in range(6):
+        fixed[k] = F6[k]
     for i in range(n):
         span = muscle_gain[i] * (a_hi[i] - a_lo[i])
         above = muscle_gain[i] * (a[i] - a_lo[i])
         for k in range(6):
             cols[k, i] = muscle_wrench[i, k] * span
             fixed[k] -= muscle_wrench[i, k] * above
-    R = quat_to_matrix(q)
-    r_inc = np.empty(3)
-    for k in range(3):
-        r_inc[k] = R[k, 0] * incisor_body[0] + R[k, 1] * incisor_body[1] \
-            + R[k, 2] * incisor_body[2]
-    c = p + r_inc
-    cdot = v + np.cross(w, r_inc)
-    err = goal - c - ctl.velocity_feedback * cdot
-    W = np.zeros(6)
+    R = _rotation(q, lw.R)
+    r0 = R[0, 0] * incisor_body[0] + R[0, 1] * incisor_body[1] + R[0, 2] * incisor_body[2]
+    r1 = R[1, 0] * incisor_body[0] + R[1, 1] * incisor_body[1] + R[1, 2] * incisor_body[2]
+    r2 = R[2, 0] * incisor_body[0] + R[2, 1] * incisor_body[1] + R[2, 2] * incisor_body[2]
+    # the incisor error (goal - incisor - T_v incisor velocity) [m]
+    vf = ctl.velocity_feedback
+    e0 = goal[0] - (p[0] + r0) - vf * (v[0] + (w[1] * r2 - w[2] * r1))
+    e1 = goal[1] - (p[1] + r1) - vf * (v[1] + (w[2] * r0 - w[0] * r2))
+    e2 = goal[2] - (p[2] + r2) - vf * (v[2] + (w[0] * r1 - w[1] * r0))
     if ctl.objective == PAPER:
-        W[0] = weights[0] * err[0]
-        W[1] = weights[1] * err[1]
-        W[2] = weights[2] * err[2]
-        W[4] = -weights[4] * err[2] / moment_scale
-        W[5] = weights[3] * err[1] / moment_scale
+        W[0] = weights[0] * e0
+        W[1] = weights[1] * e1
+        W[2] = weights[2] * e2
+        W[3] = 0.0
+        W[4] = -weights[4] * e2 / moment_scale
+        W[5] = weights[3] * e1 / moment_scale
     else:
-        ew = np.empty(3)
-        ew[0], ew[1], ew[2] = weights[0] * err[0], weights[1] * err[1], weights[2] * err[2]
-        W[:3] = ew / kernel.mass
-        W[3:] = inverse3(world_inertia(R, kernel.inertia_body)) @ np.cross(r_inc, ew)
-    return cols, fixed, W, a_lo, a_hi
+        ew0, ew1, ew2 = weights[0] * e0, weights[1] * e1, weights[2] * e2
+        W[0], W[1], W[2] = ew0 / kernel.mass, ew1 / kernel.mass, ew2 / kernel.mass
+        Ii = _inverse_world_inertia(R, kernel.inertia_body, lw.scratch, lw.inv_inertia)
+        m0, m1, m2 = r1 * ew2 - r2 * ew1, r2 * ew0 - r0 * ew2, r0 * ew1 - r1 * ew0
+        for k in range(3):
+            W[3 + k] = Ii[k, 0] * m0 + Ii[k, 1] * m1 + Ii[k, 2] * m2
+
+
+@njit(cache=True, inline="always")
+def _rotation(q, R):
+    """The rotation matrix of the unit quaternion ``q`` into ``R`` (3, 3), returned
+    (:func:`~envelope.model.rigid.quat_to_matrix` in place)."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    R[0, 0] = 1 - 2 * (y * y + z * z)
+    R[0, 1] = 2 * (x * y - w * z)
+    R[0, 2] = 2 * (x * z + w * y)
+    R[1, 0] = 2 * (x * y + w * z)
+    R[1, 1] = 1 - 2 * (x * x + z * z)
+    R[1, 2] = 2 * (y * z - w * x)
+    R[2, 0] = 2 * (x * z - w * y)
+    R[2, 1] = 2 * (y * z + w * x)
+    R[2, 2] = 1 - 2 * (x * x + y * y)
+    return R
+
+
+@njit(cache=True, inline="always")
+def _inverse_world_inertia(R, inertia_body, M, out):
+    """``(R I_body R^T)^-1`` [1/(kg m^2)] into ``out``, returned, with ``M`` (3, 3) as
+    scratch: :func:`~envelope.model.rigid.world_inertia` and
+    :func:`~envelope.model.rigid.inverse3` in place, the same arithmetic."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = (R[i, 0] * inertia_body[0, j] + R[i, 1] * inertia_body[1, j]
+                         + R[i, 2] * inertia_body[2, j])
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = out[i, 0] * R[j, 0] + out[i, 1] * R[j, 1] + out[i, 2] * R[j, 2]
+    out[0, 0] = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
+    out[0, 1] = M[0, 2] * M[2, 1] - M[0, 1] * M[2, 2]
+    out[0, 2] = M[0, 1] * M[1, 2] - M[0, 2] * M[1, 1]
+    out[1, 0] = M[1, 2] * M[2, 0] - M[1, 0] * M[2, 2]
+    out[1, 1] = M[0, 0] * M[2, 2] - M[0, 2] * M[2, 0]
+    out[1, 2] = M[0, 2] * M[1, 0] - M[0, 0] * M[1, 2]
+    out[2, 0] = M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]
+    out[2, 1] = M[0, 1] * M[2, 0] - M[0, 0] * M[2, 1]
+    out[2, 2] = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+    det = M[0, 0] * out[0, 0] + M[0, 1] * out[1, 0] + M[0, 2] * out[2, 0]
+    for i in range(3):
+        for j in range(3):
+            out[i, j] /= det
+    return out
 
 
 @njit(cache=True)
@@ -173,51 +284,68 @@ def unilateral_rows(kernel, q, ws, cols, fixed, W, kinds, effort):
     small effort cost (``effort`` times the incisor error times each muscle's force range;
     ``controller.effort_weight``) picks, of equally good patterns, the one with the least
     force: the optimum is then unique, and mirror-image problems get mirror-image patterns.
+
+    Returns fresh ``(c, G, h, upper)``; :func:`fill_rows` writes them into an :class:`LPWork`.
     """
+    n = cols.shape[1]
+    lw = lp_work(n, ws.element_g.shape[0])
+    lw.cols[:] = cols
+    lw.fixed[:] = fixed
+    lw.W[:] = W
+    _rotation(q, lw.R)
+    m, k = fill_rows(kernel, ws, kinds, effort, lw)
+    return (lw.c[:n + k].copy(), lw.G[:m, :n + k].copy(), lw.h[:m].copy(),
+            lw.upper[:n + k].copy())
+
+
+@njit(cache=True)
+def fill_rows(kernel, ws, kinds, effort, lw):
+    """:func:`unilateral_rows` from the problem in ``lw`` (:func:`fill_problem`, with the
+    orientation in ``lw.R``) into ``lw.c[:n + k]``, ``lw.G[:m, :n + k]``, ``lw.h[:m]`` and
+    ``lw.upper[:n + k]``, the elements of the rows and reaction columns into ``lw.rows[:m]``
+    and ``lw.reactions[:k]``. Returns ``(m, k)``."""
+    cols, fixed, W = lw.cols, lw.fixed, lw.W
     n = cols.shape[1]
     element_g, profile_force = ws.element_g, ws.contact_force
     wall_force, ligament_force = ws.wall_force, ws.ligament_force
     n_p, n_w = profile_force.shape[0], wall_force.shape[0]
-    loaded = np.empty(n_p + n_w + ligament_force.shape[0], dtype=np.int64)
-    m = 0
-    for e in range(loaded.shape[0]):
+    rows, reactions, row_of, reaction_of = lw.rows, lw.reactions, lw.row_of, lw.reaction_of
+    m = k = 0
+    for e in range(element_g.shape[0]):
         load = (profile_force[e] if e < n_p else wall_force[e - n_p] if e < n_p + n_w
                 else ligament_force[e - n_p - n_w])
+        row_of[e] = reaction_of[e] = -1
         if load > 0.0:
-            loaded[m] = e
+            rows[m] = e
+            row_of[e] = m
             m += 1
-    gliding = np.empty(m, dtype=np.int64)
-    k = 0
     for r in range(m):
-        if kinds[loaded[r]] == GLIDING:
-            gliding[k] = loaded[r]
+        if kinds[rows[r]] == GLIDING:
+            reactions[k] = rows[r]
+            reaction_of[rows[r]] = k
             k += 1
-    inv_inertia = inverse3(world_inertia(quat_to_matrix(q), kernel.inertia_body))
-    cols_all = np.empty((6, n + k))
-    cols_all[:, :n] = cols
-    for j in range(k):
-        cols_all[:, n + j] = element_g[gliding[j]]
-    c = _dot_columns(W, cols_all)
+    inv_inertia = _inverse_world_inertia(lw.R, kernel.inertia_body, lw.scratch, lw.inv_inertia)
+    c, G, h, upper, mg = lw.c, lw.G, lw.h, lw.upper, lw.mg
     eps = effort * math.sqrt(W[0] ** 2 + W[1] ** 2 + W[2] ** 2)
     for i in range(n):  # effort: of equally good patterns the one with the least force
-        c[i] -= eps * math.sqrt(cols[0, i] ** 2 + cols[1, i] ** 2 + cols[2, i] ** 2)
+        c[i] = _dot_column(W, cols, i) - eps * math.sqrt(cols[0, i] ** 2 + cols[1, i] ** 2
+                                                        + cols[2, i] ** 2)
+        upper[i] = 1.0
     for j in range(k):
-        c[n + j] = min(0.0, c[n + j]) - eps
-    G = np.empty((m, n + k))
-    h = np.empty(m)
-    mg = np.empty(6)
+        c[n + j] = min(0.0, _dot6(W, element_g[reactions[j]])) - eps
+        upper[n + j] = math.inf
     for r in range(m):
-        g = element_g[loaded[r]]
+        g = element_g[rows[r]]
         for i in range(3):  # M^-1 g
             mg[i] = g[i] / kernel.mass
             mg[3 + i] = (inv_inertia[i, 0] * g[3] + inv_inertia[i, 1] * g[4]
                          + inv_inertia[i, 2] * g[5])
-        G[r] = _dot_columns(mg, cols_all)
-        G[r] *= -1.0
+        for i in range(n):
+            G[r, i] = -_dot_column(mg, cols, i)
+        for j in range(k):
+            G[r, n + j] = -_dot6(mg, element_g[reactions[j]])
         h[r] = max(0.0, _dot6(mg, fixed))
-    upper = np.full(n + k, math.inf)
-    upper[:n] = 1.0
-    return c, G, h, upper
+    return m, k
 
 
 @njit(cache=True, inline="always")
@@ -226,49 +354,180 @@ def _dot6(x, y):
 
 
 @njit(cache=True, inline="always")
-def _dot_columns(x, M):
-    """``x . M[:, j]`` for every column of the 6-row ``M`` (small: no BLAS call)."""
-    out = np.empty(M.shape[1])
-    for j in range(M.shape[1]):
-        out[j] = (x[0] * M[0, j] + x[1] * M[1, j] + x[2] * M[2, j] + x[3] * M[3, j]
-                  + x[4] * M[4, j] + x[5] * M[5, j])
-    return out
+def _dot_column(x, M, j):
+    """``x . M[:, j]`` for the 6-row ``M`` (small: no BLAS call)."""
+    return (x[0] * M[0, j] + x[1] * M[1, j] + x[2] * M[2, j] + x[3] * M[3, j]
+            + x[4] * M[4, j] + x[5] * M[5, j])
 
 
 @njit(cache=True)
 def roll_rows(cols, fixed, limit):
     """The ``roll_limited`` rows: ``|fixed[3] + cols[3] A| <= limit`` [N m]."""
     G = np.empty((2, cols.shape[1]))
-    G[0] = cols[3]
-    G[1] = -cols[3]
-    h = np.array([limit - fixed[3], limit + fixed[3]])
+    h = np.empty(2)
+    _fill_roll_rows(cols, fixed, limit, G, h)
     return G, h
+
+
+@njit(cache=True)
+def _fill_roll_rows(cols, fixed, limit, G, h):
+    """:func:`roll_rows` into ``G`` (2, n) and ``h`` (2,)."""
+    for i in range(cols.shape[1]):
+        G[0, i] = cols[3, i]
+        G[1, i] = -cols[3, i]
+    h[0] = limit - fixed[3]
+    h[1] = limit + fixed[3]
+
+
+@njit(cache=True)
+def _fill_roll_problem(limit, lw):
+    """The ``roll_limited`` LP (objective, bounds, :func:`roll_rows`) from the problem in
+    ``lw`` into its arrays, its two rows as the elements 0 and 1. Returns ``(m, k)``: (2, 0)."""
+    cols, W = lw.cols, lw.W
+    for i in range(cols.shape[1]):
+        lw.c[i] = _dot_column(W, cols, i)
+        lw.upper[i] = 1.0
+    _fill_roll_rows(cols, lw.fixed, limit, lw.G, lw.h)
+    lw.row_of[:] = -1
+    lw.reaction_of[:] = -1
+    for r in range(2):
+        lw.rows[r] = r
+        lw.row_of[r] = r
+    return 2, 0
 
 
 @njit(cache=True)
 def solve_bounds_only(c):
     """Exact optimum of max c.A over 0 <= A <= 1: A_i = 1 where c_i > 0."""
-    return (c > 0.0).astype(np.float64)
+    A = np.empty(c.shape[0])
+    _sign_rule(c, A)
+    return A
+
+
+@njit(cache=True, inline="always")
+def _sign_rule(c, A):
+    """:func:`solve_bounds_only` into ``A``."""
+    for i in range(A.shape[0]):
+        A[i] = 1.0 if c[i] > 0.0 else 0.0
 
 
 @njit(cache=True)
 def choose(ctl, kernel, q, cols, fixed, W, ws):
     """The muscle factors A of the LP form ``ctl.lp_form`` (:class:`ControlParams`) at the
     evaluation ``ws`` and the solver status (:data:`envelope.control.simplex.OPTIMAL` or a
-    failure code)."""
+    failure code); a cold solve in fresh arrays (:func:`choose_into` in an :class:`LPWork`)."""
+    lw = lp_work(cols.shape[1], ws.element_g.shape[0])
+    lw.cols[:] = cols
+    lw.fixed[:] = fixed
+    lw.W[:] = W
+    _rotation(q, lw.R)
+    status = choose_into(ctl, kernel, ws, lw)
+    return lw.A.copy(), status
+
+
+@njit(cache=True)
+def choose_into(ctl, kernel, ws, lw):
+    """The muscle factors A into ``lw.A`` from the problem in ``lw`` (:func:`fill_problem`),
+    and the solver status. The ``contact_aware`` and ``roll_limited`` forms start the simplex
+    from ``lw``'s last optimal basis where it fits the present rows (:func:`_restore`), and
+    keep the new one for the next call."""
+    cols, W, A = lw.cols, lw.W, lw.A
     n = cols.shape[1]
     if ctl.lp_form == BOUNDS_ONLY:
-        return solve_bounds_only(_dot_columns(W, cols)), simplex.OPTIMAL
+        for i in range(n):
+            lw.c[i] = _dot_column(W, cols, i)
+        _sign_rule(lw.c, A)
+        return simplex.OPTIMAL
     if ctl.lp_form == CONTACT_AWARE:
-        c, G, h, upper = unilateral_rows(kernel, q, ws, cols, fixed, W, ctl.kinds, ctl.effort)
-        if G.shape[0] == 0:
-            return solve_bounds_only(c), simplex.OPTIMAL
+        m, k = fill_rows(kernel, ws, ctl.kinds, ctl.effort, lw)
+        if m == 0:  # the next solve starts from this optimum, its new rows' slacks basic
+            _sign_rule(lw.c, A)
+            for i in range(n):
+                lw.was_upper[i] = A[i] == 1.0
+            lw.was_row[:] = False
+            lw.size[0] = 0
+            return simplex.OPTIMAL
     else:
-        c = _dot_columns(W, cols)
-        G, h = roll_rows(cols, fixed, ctl.roll_limit)
-        upper = np.ones(n)
-    x, status = simplex.solve(c, G, h, upper)
-    return x[:n].copy(), status
+        m, k = _fill_roll_problem(ctl.roll_limit, lw)
+    tab = lw.tableau
+    warm = _restore(lw, n, m, k)
+    status = simplex.solve_into(lw.c[:n + k], lw.G[:m, :n + k], lw.h[:m], lw.upper[:n + k],
+                                tab, warm)
+    _keep(lw, status, n, m, k)
+    for i in range(n):
+        A[i] = tab.x[i]
+    return status
+
+
+@njit(cache=True, inline="always")
+def _first_slack_id(lw, n):
+    """The id of the first element's slack, n + E (:class:`LPWork`'s ``basis``)."""
+    return n + lw.row_of.shape[0]
+
+
+@njit(cache=True)
+def _restore(lw, n, m, k):
+    """Translate the last optimal basis (element ids) into the present LP's columns in
+    ``lw.tableau.start`` (a row new since then gets its slack) and its muscles' bound states
+    into ``lw.tableau.at_upper``; returns whether that gives one basic variable per row (a
+    start for :func:`~envelope.control.simplex.solve_into`)."""
+    if lw.size[0] < 0:
+        return False
+    tab, start = lw.tableau, lw.tableau.start
+    first_slack = _first_slack_id(lw, n)
+    count = 0
+    for b in range(lw.size[0]):
+        var = lw.basis[b]
+        if var < n:
+            col = var
+        elif var < first_slack:
+            col = n + lw.reaction_of[var - n] if lw.reaction_of[var - n] >= 0 else -1
+        else:
+            col = n + k + lw.row_of[var - first_slack] if lw.row_of[var - first_slack] >= 0 \
+                else -1
+        if col >= 0:
+            if count == m:
+                return False
+            start[count] = col
+            count += 1
+    for r in range(m):
+        if not lw.was_row[lw.rows[r]]:
+            if count == m:
+                return False
+            start[count] = n + k + r
+            count += 1
+    for i in range(n):
+        tab.at_upper[i] = lw.was_upper[i]
+    for j in range(n, n + k):
+        tab.at_upper[j] = False
+    return count == m
+
+
+@njit(cache=True)
+def _keep(lw, status, n, m, k):
+    """Keep the optimal basis of the solve just done (in element ids) to start the next one
+    from, or none where it did not end optimal or kept an artificial variable."""
+    lw.size[0] = -1
+    if status != simplex.OPTIMAL:
+        return
+    tab = lw.tableau
+    first_slack = _first_slack_id(lw, n)
+    for i in range(m):
+        col = tab.basis[i]
+        if col < n:
+            lw.basis[i] = col
+        elif col < n + k:
+            lw.basis[i] = n + lw.reactions[col - n]
+        elif col < n + k + m:
+            lw.basis[i] = first_slack + lw.rows[col - n - k]
+        else:
+            return
+    for i in range(n):
+        lw.was_upper[i] = tab.at_upper[i]
+    lw.was_row[:] = False
+    for r in range(m):
+        lw.was_row[lw.rows[r]] = True
+    lw.size[0] = m
 
 
 @njit(cache=True)
@@ -290,11 +549,9 @@ def apply_synergy(u, followers, leaders, gain):
 
 
 @njit(cache=True)
-def excitations(a, a_lo, a_hi, A, horizon, tau_act, tau_deact):
-    """Excitations that drive each activation to ``a_lo + A (a_hi - a_lo)`` over the horizon
-    (inverse activation dynamics; A = 1 gives 1, A = 0 gives 0)."""
-    u = np.empty(a.shape[0])
+def excitations(a, a_lo, a_hi, A, horizon, tau_act, tau_deact, u):
+    """Excitations into ``u`` that drive each activation to ``a_lo + A (a_hi - a_lo)`` over
+    the horizon [s] (inverse activation dynamics; A = 1 gives 1, A = 0 gives 0)."""
     for i in range(a.shape[0]):
         u[i] = excitation_for(a[i], a_lo[i] + A[i] * (a_hi[i] - a_lo[i]), horizon, tau_act,
                               tau_deact)
-    return u

@@ -273,24 +273,25 @@ def _slow(rec, i, x, incisor_body, distance, interval):
 
 
 @njit(cache=True)
-def _run(kernel, x, task, ctl, stop, clock, rec, ws):
+def _run(kernel, x, task, ctl, stop, clock, rec, ws, lw):
     """The whole movement in compiled code from the state ``x`` (at time ``clock.t0``): at each
-    control instant evaluate the model, build and solve the LP, record, test the stop rules,
-    then hold the excitations over the control interval, for at most ``clock.n_ctrl``
-    intervals. Returns (samples recorded, how it ended (:data:`STATUSES`), LP status)."""
+    control instant evaluate the model, build and solve the LP (in ``lw``, an
+    :class:`~envelope.control.lp.LPWork`), record, test the stop rules, then hold the
+    excitations over the control interval, for at most ``clock.n_ctrl`` intervals. Returns
+    (samples recorded, how it ended (:data:`STATUSES`), LP status)."""
     tau_a, tau_d = kernel.activation_time_constant, kernel.deactivation_time_constant
     interval = clock.nsub * clock.dt
     t = clock.t0
+    A, W, u = lw.A, lw.W, lw.u
     for i in range(clock.n_ctrl + 1):
         evaluate(kernel, x, ws)
-        cols, fixed, W, a_lo, a_hi = lp.control_problem(kernel, x, task.incisor_body, task.goal,
-                                                        ctl, ws)
-        A, lp_status = lp.choose(ctl, kernel, x.q, cols, fixed, W, ws)
+        lp.fill_problem(kernel, x, task.incisor_body, task.goal, ctl, ws, lw)
+        lp_status = lp.choose_into(ctl, kernel, ws, lw)
         if lp_status != simplex.OPTIMAL:
             A[:] = 0.0
             _record(rec, i, t, x, task, np.zeros(x.a.shape[0]), A, W, ws)
             return i + 1, LP_FAILED, lp_status
-        u = lp.excitations(x.a, a_lo, a_hi, A, ctl.horizon, tau_a, tau_d)
+        lp.excitations(x.a, lw.a_lo, lw.a_hi, A, ctl.horizon, tau_a, tau_d, u)
         lp.apply_synergy(u, ctl.followers, ctl.leaders, ctl.synergy_gain)
         _record(rec, i, t, x, task, u, A, W, ws)
         c = rec.incisor[i]
@@ -390,8 +391,10 @@ def _simulate(jaw: JawModel, goal_m: np.ndarray, duration_s: float | None, stop_
     slow_nsub = max(1, int(round(ctl.control_interval_s / sim.slow_time_step_s)))
     clock = Clock(n_ctrl=n_ctrl, nsub=nsub, dt=dt, stop_early=stop_early, t0=state.t,
                   slow_nsub=min(slow_nsub, nsub), slow_speed=sim.slow_speed_m_per_s)
+    ws = jaw.workspace()
     k, code, lp_status = _run(jaw.kernel, state.arrays(), task, lp.control_params(jaw),
-                              stop_rules(jaw), clock, rec, jaw.workspace())
+                              stop_rules(jaw), clock, rec, ws,
+                              lp.lp_work(jaw.n_muscles, ws.element_g.shape[0]))
     state.t = float(rec.time[k - 1])
     status = STATUSES[code]
     t_end = rec.time[k - 1]
