@@ -283,7 +283,10 @@ def unilateral_rows(kernel, q, ws, cols, fixed, W, kinds, effort):
     would add toward the goal at least, so the LP never buys a reaction it does not need. A
     small effort cost (``effort`` times the incisor error times each muscle's force range;
     ``controller.effort_weight``) picks, of equally good patterns, the one with the least
-    force: the optimum is then unique, and mirror-image problems get mirror-image patterns.
+    force: the optimum is then unique in every muscle that pulls on the mandible, and
+    mirror-image problems get mirror-image patterns. A muscle with no force on it (the hyoid's
+    own, or one without active force at its length) has a zero column: any value is optimal,
+    and the solvers leave it at 0.
 
     Returns fresh ``(c, G, h, upper)``; :func:`fill_rows` writes them into an :class:`LPWork`.
     """
