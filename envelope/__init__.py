@@ -51,14 +51,10 @@ library logs ``compiling the model (first run only, about a minute)`` at INFO le
 ``envelope`` logger; it never prints.
 """
 
+import importlib
 import logging
 
 from .files import package_version
-from .api import (BiteForce, ConfigError, Envelope, ForceEnvelope, InputError, Jaw, Movement,
-                  Population, ReachProbability, change_config, check_config, check_parameters,
-                  config_paths,
-                  compare_envelopes, force_envelope, load_config, load_reach_probability,
-                  load_result, run_envelope, run_population, run_sweep, write_report)
 
 __all__ = ["Jaw", "Movement", "BiteForce", "Envelope", "Population", "ForceEnvelope",
            "ReachProbability", "InputError", "ConfigError", "load_config", "check_config",
@@ -70,6 +66,16 @@ __all__ = ["Jaw", "Movement", "BiteForce", "Envelope", "Population", "ForceEnvel
 logging.getLogger(__name__).addHandler(logging.NullHandler())  # the CLI shows warnings
 
 __version__ = package_version()
+
+
+def __getattr__(name: str):
+    """The public API, imported on first use (:mod:`envelope.api`): a worker process that
+    only runs movements, or ``envelope check``, does not import the figures and studies."""
+    if name in __all__:
+        value = getattr(importlib.import_module(".api", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:

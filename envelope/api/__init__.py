@@ -11,18 +11,27 @@ its flags' names. One jaw: :mod:`envelope.api.jaw`; result folders as objects:
 :mod:`envelope.api.force`.
 """
 
-from ..analysis.reach import ReachProbability, load_reach_probability
-from ..config.loader import load_config
-from ..config.schema import ConfigError
-from .checks import InputError
-from .force import BiteForce, force_envelope
-from .jaw import Jaw, Movement, change_config, check_config, config_paths
-from .results import Envelope, ForceEnvelope, Population
-from .runs import (check_parameters, compare_envelopes, load_result, plan_population,
-                   run_envelope, run_population, run_sweep, write_report)
+import importlib
 
-__all__ = ["BiteForce", "ConfigError", "Envelope", "ForceEnvelope", "InputError", "Jaw",
-           "Movement", "Population", "ReachProbability", "change_config", "check_config", "check_parameters",
-           "compare_envelopes", "config_paths", "force_envelope", "load_config", "load_reach_probability",
-           "load_result", "plan_population", "run_envelope", "run_population", "run_sweep",
-           "write_report"]
+#: each public name -> the module it is defined in (imported on first use of one of its names)
+_HOME = {"ReachProbability": "..analysis.reach", "load_reach_probability": "..analysis.reach",
+         "load_config": "..config.loader", "ConfigError": "..config.schema",
+         "InputError": ".checks", "BiteForce": ".force", "force_envelope": ".force",
+         **dict.fromkeys(("Jaw", "Movement", "change_config", "check_config", "config_paths"),
+                         ".jaw"),
+         **dict.fromkeys(("Envelope", "ForceEnvelope", "Population"), ".results"),
+         **dict.fromkeys(("check_parameters", "compare_envelopes", "load_result",
+                          "plan_population", "run_envelope", "run_population", "run_sweep",
+                          "write_report"), ".runs")}
+
+__all__ = sorted(_HOME)
+
+
+def __getattr__(name: str):
+    """A public name, imported from its module on first use (``envelope.api.checks`` alone,
+    as the command line's parser needs it, imports no figures or studies)."""
+    if name not in _HOME:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(_HOME[name], __name__), name)
+    globals()[name] = value
+    return value

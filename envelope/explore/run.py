@@ -8,11 +8,15 @@ ones are tried again); a different key is refused. Only this module knows about 
 
 from __future__ import annotations
 
+import itertools
 import logging
 import multiprocessing
 import os
+import signal
 import threading
 import time
+from concurrent.futures import FIRST_COMPLETED, Future, as_completed, wait
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
 from urllib.parse import urlsplit
@@ -126,15 +130,105 @@ def _quiet_dask() -> None:
         logging.getLogger(name).setLevel(logging.CRITICAL + 1)
 
 
+#: the thread-pool variables a worker gets (as joblib sets them): each worker's share of the
+#: cores, so that numba's and the BLAS's threads do not oversubscribe them
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                    "BLIS_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMBA_NUM_THREADS",
+                    "NUMEXPR_NUM_THREADS")
+#: an idle worker process ends after this long [s] (the next job starts a new one)
+IDLE_WORKER_S = 300
+
+
+@contextmanager
+def _sigint_blocked() -> Iterator[None]:
+    """SIGINT blocked in this thread while it runs: a worker process (or thread) started
+    meanwhile inherits the mask, so Ctrl-C never interrupts a worker (halfway through its
+    imports or a result it sends: a traceback on the terminal); this process takes the
+    signal once unblocked, and stops the workers (:func:`results`)."""
+    if not hasattr(signal, "pthread_sigmask"):  # Windows: no signal masks
+        yield
+        return
+    # multiprocessing's resource tracker, which loky starts with the first worker, unblocks
+    # SIGINT after starting: started first, it is left running
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _pool(workers: int):
+    """The loky executor of ``workers`` processes, started on first use and kept for the next
+    jobs (their imports and compiled model stay loaded)."""
+    from joblib.externals.loky import cpu_count, get_reusable_executor
+
+    threads = str(max(cpu_count() // workers, 1))
+    env = {var: os.environ.get(var, threads) for var in THREAD_VARIABLES}
+    _POOLS[:] = [get_reusable_executor(max_workers=workers, timeout=IDLE_WORKER_S, env=env)]
+    return _POOLS[0]
+
+
+_POOLS: list = []  # the executor :func:`_pool` last returned
+
+
+def submit(fn: Callable, jobs: list[tuple], workers: int) -> list[Future]:
+    """``fn(*job)`` for every job on the pool of ``workers`` loky processes (started here if
+    it is not yet), in order; collect them with :func:`results`."""
+    if not jobs:
+        return []
+    with _sigint_blocked():
+        pool = _pool(workers)
+        futures = [pool.submit(fn, *job) for job in jobs]
+    _SUBMITTED[:] = [f for f in _SUBMITTED if not f.done()] + futures
+    return futures
+
+
+_SUBMITTED: list[Future] = []  # what :func:`stop_pool` cancels
+
+
+def results(futures: list[Future]) -> Iterator:
+    """The results of :func:`submit`'s futures as each finishes (in no set order). When
+    anything stops the collecting (Ctrl-C, a failed job, the consumer closing the generator),
+    the pool is stopped with it (:func:`stop_pool`): no job runs on for nobody."""
+    try:
+        for future in as_completed(futures):
+            yield future.result()
+    except BaseException:
+        stop_pool()
+        raise
+
+
+def stop_pool() -> None:
+    """Cancel every job not yet started and end the worker processes once those running have
+    finished (a movement or a figure: no worker writes after this returns; the next
+    :func:`submit` starts new ones)."""
+    for future in _SUBMITTED:
+        future.cancel()
+    _SUBMITTED.clear()
+    while _POOLS:
+        _POOLS.pop().shutdown(wait=True)
+
+
+def start_workers(raw: dict, path: str, workers: int) -> list[Future]:
+    """Start the pool of ``workers`` loky processes now, each loading the model of the config
+    ``raw`` (from ``path``), while this process goes on with its own preparation."""
+    return submit(_jaw_loaded, [(raw, path)] * workers, workers)
+
+
+def _jaw_loaded(raw: dict, path: str) -> None:
+    _jaw(raw, path)
+
+
 def parallel_map(fn: Callable, jobs: list[tuple], workers: int, backend: str,
                  scheduler: str | None) -> Iterator:
     """``fn(*job)`` for every job, yielded as each finishes (in no set order): in this process
-    with one loky worker, on ``workers`` loky processes, or on the dask cluster at
-    ``scheduler`` (one flat list of tasks; ``fn`` top level and picklable)."""
-    from joblib import Parallel, delayed, parallel_config
-
-    tasks = (delayed(fn)(*job) for job in jobs)
+    with one loky worker, on ``workers`` loky processes (:func:`submit`), or on the dask
+    cluster at ``scheduler`` (one flat list of tasks; ``fn`` top level and picklable)."""
     if backend == "dask":
+        from joblib import Parallel, delayed, parallel_config
         try:
             from dask.distributed import Client
         except ImportError:
@@ -147,7 +241,8 @@ def parallel_map(fn: Callable, jobs: list[tuple], workers: int, backend: str,
                            f"({exc})") from None
         try:
             with parallel_config(backend="dask"):
-                yield from Parallel(n_jobs=-1, return_as="generator_unordered")(tasks)
+                yield from Parallel(n_jobs=-1, return_as="generator_unordered")(
+                    delayed(fn)(*job) for job in jobs)
         except (KeyboardInterrupt, GeneratorExit):
             _quiet_dask()  # the run is cut short: its interruption line is the message
             raise
@@ -157,8 +252,27 @@ def parallel_map(fn: Callable, jobs: list[tuple], workers: int, backend: str,
         for job in jobs:
             yield fn(*job)
     else:
-        yield from Parallel(n_jobs=workers, return_as="generator_unordered",
-                            batch_size=1)(tasks)
+        yield from _stream(fn, jobs, workers)
+
+
+def _stream(fn: Callable, jobs: list[tuple], workers: int) -> Iterator:
+    """``fn(*job)`` on the pool, a few jobs ahead of the workers (twice as many as there are
+    workers in flight, as joblib dispatches): a job submitted meanwhile by another caller
+    (a figure) waits behind these few only. Stopped as :func:`results` is."""
+    todo = iter(jobs)
+    running: set[Future] = set()
+    try:
+        while True:
+            running.update(submit(fn, list(itertools.islice(todo, 2 * workers - len(running))),
+                                  workers))
+            if not running:
+                return
+            done, running = wait(running, return_when=FIRST_COMPLETED)
+            for future in done:
+                yield future.result()
+    except BaseException:
+        stop_pool()
+        raise
 
 
 def _parallel_rows(raw, path, settings, todo, workers, backend, scheduler) -> Iterator[dict]:

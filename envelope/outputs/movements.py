@@ -19,8 +19,9 @@ from ..explore.border import BORDER_DIRECTIONS, border_table, run_border
 from ..files import make_folder, now, versions, write_json
 from ..frame import FRAME
 from ..model.jaw import JawModel, State
-from .condylar_figures import plot_condylar
-from .movement_figures import plot_activations, plot_border_bars, plot_paths
+from .condylar_figures import condylar_figure
+from .movement_figures import border_bars_figure, plot_activations, plot_paths
+from .style import save
 from .tables import movement_summary, trajectory_frame, write_csv
 
 #: the files of a movement's folder (``envelope simulate``)
@@ -136,21 +137,22 @@ def muscle_lines(cfg: JawConfig) -> pd.DataFrame:
 
 
 def border_files(jaw: JawModel, out: Path, distance_mm: float, subfolders: bool = True,
-                 movements: dict[str, Trajectory] | None = None,
-                 figures: bool = True) -> tuple[pd.DataFrame, list[Path]]:
-    """Write the border movements (run here unless given) into ``out``: border.csv,
-    paths.csv (:func:`border_paths`), muscles.csv (:func:`muscle_lines`), the bar and
-    condylar-path figures unless ``figures`` is false, optionally each movement's own
-    outputs in a subfolder. Returns border.csv's table and the files written."""
+                 movements: dict[str, Trajectory] | None = None, figures: bool = True,
+                 table: pd.DataFrame | None = None) -> tuple[pd.DataFrame, list[Path]]:
+    """Write the border movements (run here unless given) into ``out``: border.csv (``table``
+    when given, :func:`envelope.explore.border.border_table`), paths.csv
+    (:func:`border_paths`), muscles.csv (:func:`muscle_lines`), the bar and condylar-path
+    figures unless ``figures`` is false, optionally each movement's own outputs in a
+    subfolder. Returns border.csv's table and the files written."""
     movements = run_border(jaw, distance_mm) if movements is None else movements
-    table = border_table(movements, jaw.kernel)
+    table = border_table(movements, jaw.kernel) if table is None else table
     make_folder(out)
     files = write_csv(out / "border.csv", table)
     files += write_csv(out / "paths.csv", border_paths(movements, jaw.config))
     files += write_csv(out / "muscles.csv", muscle_lines(jaw.config))
     if figures:
-        for draw, args in border_figures(table, movements, jaw, out):
-            files += draw(*args)
+        for make, args, stem in border_figures(table, movements, jaw, out):
+            files += save(make(*args), stem)
     if subfolders:
         for name, m in movements.items():
             files += movement_files(m, out / name, jaw.config)[1]
@@ -158,20 +160,21 @@ def border_files(jaw: JawModel, out: Path, distance_mm: float, subfolders: bool 
 
 
 def border_figures(table: pd.DataFrame, movements: dict[str, Trajectory], jaw: JawModel,
-                   out: Path) -> list[tuple[Callable, tuple]]:
-    """The figures of the border movements as (function, arguments) to call, each returning
-    the files it wrote into ``out``: the condylar paths, and the bars of the end of each
-    movement (the controller's) and of the least effort that holds it (border.csv's
-    ``holding_activation_<muscle>``)."""
-    jobs: list[tuple[Callable, tuple]] = [
-        (plot_condylar, (movements, out / "condylar",
-                         f"{jaw.config.label}: condylar paths of the border movements"))]
+                   out: Path) -> list[tuple[Callable, tuple, Path]]:
+    """The figures of the border movements as (function, arguments, stem): the function makes
+    the figure that goes to ``stem``.png and .svg in ``out``: the condylar paths, and the bars
+    of the end of each movement (the controller's) and of the least effort that holds it
+    (border.csv's ``holding_activation_<muscle>``). They depend on the border movements
+    alone: a run draws them on its workers while its envelope's movements run."""
+    jobs: list[tuple[Callable, tuple, Path]] = [
+        (condylar_figure, (movements, f"{jaw.config.label}: condylar paths of the border "
+                                      "movements"), out / "condylar")]
     for name, m in movements.items():
         row = table[table["movement"] == name].iloc[0]
         holding = row[[f"holding_activation_{mus}" for mus in m.muscle_names]]
         title = f"{name}: end of movement (the controller's) and the least effort that holds it"
-        jobs.append((plot_border_bars, (m, jaw.kernel.muscle_max_force, out / f"bars_{name}",
-                                        title, holding.to_numpy(float))))
+        jobs.append((border_bars_figure, (m, jaw.kernel.muscle_max_force, title,
+                                          holding.to_numpy(float)), out / f"bars_{name}"))
     return jobs
 
 

@@ -80,7 +80,12 @@ def panel_of(muscle: str) -> str:
 
 
 def save(fig: Figure, stem: Path) -> list[Path]:
-    """``fig`` as ``stem``.png (150 dpi) and ``stem``.svg, whose text stays text (editable in a
+    """``fig`` as ``stem``.png (150 dpi) and ``stem``.svg (:func:`render`); the files written."""
+    return write_rendered(stem, render(fig))
+
+
+def render(fig: Figure) -> tuple[bytes, bytes]:
+    """``fig`` as PNG (150 dpi) and SVG bytes, the SVG's text kept as text (editable in a
     vector editor, and a fraction of the size and time of text as glyph outlines). Every text
     is drawn as written: names and labels from a config (``jaw $^$``) are not math markup."""
     for text in fig.findobj(Text):
@@ -90,8 +95,13 @@ def save(fig: Figure, stem: Path) -> list[Path]:
     fig.set_layout_engine("none")  # laid out for the PNG (in inches: the same at any dpi)
     with rc_context({"svg.fonttype": "none"}):
         fig.savefig(svg, format="svg")
-    return [write_bytes(stem.with_suffix(".png"), png.getvalue()),
-            write_bytes(stem.with_suffix(".svg"), svg.getvalue())]
+    return png.getvalue(), svg.getvalue()
+
+
+def write_rendered(stem: Path, rendered: tuple[bytes, bytes]) -> list[Path]:
+    """Write :func:`render`'s PNG and SVG as ``stem``.png and ``stem``.svg."""
+    png, svg = rendered
+    return [write_bytes(stem.with_suffix(".png"), png), write_bytes(stem.with_suffix(".svg"), svg)]
 
 
 #: metric column suffix -> its unit on the sweep figure's y axes

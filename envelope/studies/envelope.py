@@ -20,16 +20,18 @@ from ..analysis.bite import force_measures
 from ..analysis.determinants import border_limits
 from ..config.parameters import JawConfig
 from ..explore import lock, manifest, ownership
-from ..explore.border import border_extents, border_limits_of, run_border
+from ..explore.border import border_extents, border_limits_of, border_table, run_border
 from ..explore.record import MOVEMENTS_FILE, RUN_KEY_FILE, is_settled, is_valid, run_owner
+from ..explore.directions import first_directions
 from ..explore.rounds import hull_rows, points_of, run_rounds, stop_points
-from ..explore.run import parallel_map
+from ..explore.run import results, start_workers, stop_pool, submit
 from ..explore.settings import RunError, RunSettings
 from ..files import now, read_json, versions, write_bytes, write_json
 from ..frame import FRAME
 from ..model.jaw import JawModel
 from ..outputs.movements import border_figures, border_files
 from ..outputs.projection_figures import plot_gothic_arch, plot_posselt
+from ..outputs.style import render, save, write_rendered
 from ..outputs.stl import write_stl
 from ..outputs.tables import write_csv
 
@@ -88,99 +90,169 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
     anything in it changes."""
     started = now()
     hulls = HULLS[hull_choice]
-    primary, primary_method = hulls[0][0], hull.HullMethod(hulls[0][1])
     edge = overbite_and_edge_mm(cfg)
     owner = run_owner(cfg, settings)
     ownership.check(out, owner)
+    pooled = backend == "loky" and workers > 1  # else every figure is drawn in this process
     with lock.writing(out):
         ownership.check(out, owner)  # again, now that no other process can write it
         earlier, record = _earlier(out, owner.key)  # before the manifest goes
         manifest.remove(out)
-        jaw = JawModel(cfg)  # the border movements first: they also compile the model once
-        movements = run_border(jaw, settings.goal_distance_mm)
-        border_points = pd.concat([clinical.movement_points(m, name)
-                                   for name, m in movements.items()], ignore_index=True)
-        rows, rounds = run_rounds(cfg, settings, out, workers, backend, scheduler, progress,
-                                  primary_method, alpha_mm, include_unsettled, border_points,
-                                  edge[1])
-        endpoints = pd.DataFrame(rows).drop(columns="path_mm", errors="ignore")
-        files = [out / MOVEMENTS_FILE, out / RUN_KEY_FILE,
-                 *write_csv(out / "endpoints.csv", endpoints)]
-        usable = hull_rows(rows, include_unsettled)
-        points = points_of(usable)
-        counts = movement_counts(rows)
-        stops = pd.concat([stop_points(usable), border_points], ignore_index=True)
-        measures = clinical.measures(stops, edge[1])
-        limits = border_limits(usable)
-        force = {**force_measures(jaw, movements["opening"], edge[1]),
-                 **clinical.condylar_measures(movements)}
-        metric_rows, meshes = [], {}
-        for name, method, of_paths in hulls:
-            cloud = _path_points(rows) if of_paths else points
-            try:
-                mesh = hull.envelope_mesh(cloud, hull.HullMethod(method), alpha_mm)
-            except ValueError as exc:  # too few distinct points, or all in one plane
-                raise NoHullError(_no_hull(out, rows, len(cloud), exc)) from None
-            meshes[name] = mesh
-            files.append(write_stl(mesh, out / f"envelope_{name}.stl"))
-            metric_rows.append({"source": f"envelope_{name}", **hull.metrics(mesh),
-                                **measures, **force, **limits})
-        write_bytes(out / "envelope.stl", (out / f"envelope_{primary}.stl").read_bytes())
-        btable, bfiles = border_files(jaw, out / "border", settings.goal_distance_mm,
-                                      subfolders=False, movements=movements, figures=False)
-        metric_rows.append({"source": "border_movements", **border_extents(btable),
-                            **clinical.measures(border_points, edge[1]), **force,
-                            **border_limits_of(btable)})
-        if uncertainty is not None:
-            metric_rows = [{**row, **uncertainty.columns(row, k == 0, k == len(hulls))}
-                           for k, row in enumerate(metric_rows)]
-            files += uncertainty.files()
-        files += write_csv(out / "metrics.csv", pd.DataFrame(metric_rows))
-        marks = clinical.landmarks(stops, edge)
-        files += write_csv(out / "landmarks.csv", marks)
-        files += write_csv(out / CONVERGENCE_FILE, pd.DataFrame(rounds))
-        unsettled = points_of([r for r in rows if is_valid(r) and not is_settled(r)])
-        if figures:  # drawn on the workers: they take longer than the hulls and tables
-            jobs = [(plot_posselt, (points, meshes[primary], out / "posselt",
-                                    f"{cfg.label}: {len(points)} stopping points, {primary} hull"
-                                    + (f"; band: {uncertainty.samples} jaws over the stated "
-                                       "ranges" if uncertainty else ""),
-                                    metric_rows[0], unsettled, marks,
-                                    uncertainty.band if uncertainty else None, metric_rows[-1])),
-                    (plot_gothic_arch, (clinical.in_contact(stops)[clinical.XYZ].to_numpy(),
-                                        marks, out / "gothic_arch",
-                                        f"{cfg.label}: tooth-contact border (gothic arch)")),
-                    *border_figures(btable, movements, jaw, out / "border")]
-            for drawn in parallel_map(draw, jobs, workers if backend == "loky" else 1, "loky",
-                                      None):
-                files += drawn
-        write_json(out / "config.json", cfg.raw)
-        files += [out / "envelope.stl", out / "config.json",
-                  *bfiles]
-        return manifest.write(out, "run", owner.key, {
-            "config": cfg.path, "config_name": cfg.name, "config_label": cfg.label,
-            "config_hash": cfg.hash, "run_key": owner.key, "settings": asdict(settings),
-            "hull": {"methods": [name for name, _, _ in hulls], "primary": primary,
-                     "alpha_mm": alpha_mm,
-                     "alpha_used_mm": meshes[primary].metadata.get("alpha_mm"),
-                     "points": len(points), "include_unsettled": include_unsettled},
-            "frame": FRAME, "length_unit": "mm", "figures": figures,
-            "workers": workers, "backend": backend,
-            **_times(started, earlier, record == _record_size(out), len(rows)),
-            "directions": len(rows),
-            "done": counts["settled"] + counts["not_settled"], **counts,
-            "refinement": {"tolerance_mm": settings.refine_tolerance_mm,
-                           "budget": settings.budget,
-                           "rounds": [{k: r[k] for k in ("round", "directions", "change_mm")}
-                                      for r in rounds]},
-            **({"uncertainty": uncertainty.record(out)} if uncertainty else {}),
-            "versions": versions(),
-        }, files)
+        try:
+            return _build(cfg, settings, out, workers, backend, scheduler, hulls, alpha_mm,
+                          progress, include_unsettled, pooled, figures, uncertainty, owner,
+                          started, earlier, record, edge)
+        except BaseException:
+            if pooled:  # no figure of this folder is drawn on after its lock is let go
+                stop_pool()
+            raise
+
+
+def _build(cfg, settings, out, workers, backend, scheduler, hulls, alpha_mm, progress,
+           include_unsettled, pooled, figures, uncertainty, owner, started, earlier, record,
+           edge) -> dict:
+    """:func:`build_result` under the folder's lock. On a pool (``pooled``) its workers start
+    after this process's first border movement (which compiles the model once, or loads it
+    from the cache the workers then load too) and load the model while this process runs the
+    other border movements; they draw the border movements' figures while the envelope's
+    movements run, and the Posselt and gothic-arch figures (which need the hull) while this
+    process writes the tables."""
+    primary, primary_method = hulls[0][0], hull.HullMethod(hulls[0][1])
+    early = figures and pooled
+    jaw = JawModel(cfg)
+    movements = run_border(jaw, settings.goal_distance_mm, compiled=(
+        lambda: start_workers(cfg.raw, cfg.path, workers)) if pooled else None)
+    border_points = pd.concat([clinical.movement_points(m, name)
+                               for name, m in movements.items()], ignore_index=True)
+    btable = border_table(movements, jaw.kernel)
+    bjobs = border_figures(btable, movements, jaw, out / "border") if figures else []
+    rendering: list = []  # their figures, spread over the first round's movements
+    spread = _Spread(rendering, [(make, args) for make, args, _ in bjobs] if early else [],
+                     len(first_directions(settings)), workers, progress)
+    force = {**force_measures(jaw, movements["opening"], edge[1]),
+             **clinical.condylar_measures(movements)}
+    border_row = {"source": "border_movements", **border_extents(btable),
+                  **clinical.measures(border_points, edge[1]), **force,
+                  **border_limits_of(btable)}
+    rows, rounds = run_rounds(cfg, settings, out, workers, backend, scheduler, spread,
+                              primary_method, alpha_mm, include_unsettled, border_points,
+                              edge[1])
+    spread.submit_rest()
+    endpoints = pd.DataFrame(rows).drop(columns="path_mm", errors="ignore")
+    files = [out / MOVEMENTS_FILE, out / RUN_KEY_FILE,
+             *write_csv(out / "endpoints.csv", endpoints)]
+    usable = hull_rows(rows, include_unsettled)
+    points = points_of(usable)
+    counts = movement_counts(rows)
+    stops = pd.concat([stop_points(usable), border_points], ignore_index=True)
+    measures = clinical.measures(stops, edge[1])
+    limits = border_limits(usable)
+    metric_rows, meshes = [], {}
+    for name, method, of_paths in hulls:
+        cloud = _path_points(rows) if of_paths else points
+        try:
+            mesh = hull.envelope_mesh(cloud, hull.HullMethod(method), alpha_mm)
+        except ValueError as exc:  # too few distinct points, or all in one plane
+            raise NoHullError(_no_hull(out, rows, len(cloud), exc)) from None
+        meshes[name] = mesh
+        metric_rows.append({"source": f"envelope_{name}", **hull.metrics(mesh),
+                            **measures, **force, **limits})
+    metric_rows.append(border_row)
+    if uncertainty is not None:
+        metric_rows = [{**row, **uncertainty.columns(row, k == 0, k == len(hulls))}
+                       for k, row in enumerate(metric_rows)]
+    marks = clinical.landmarks(stops, edge)
+    unsettled = points_of([r for r in rows if is_valid(r) and not is_settled(r)])
+    jobs = [(plot_posselt, (points, meshes[primary], out / "posselt",
+                            f"{cfg.label}: {len(points)} stopping points, {primary} hull"
+                            + (f"; band: {uncertainty.samples} jaws over the stated "
+                               "ranges" if uncertainty else ""),
+                            metric_rows[0], unsettled, marks,
+                            uncertainty.band if uncertainty else None, metric_rows[-1])),
+            (plot_gothic_arch, (clinical.in_contact(stops)[clinical.XYZ].to_numpy(), marks,
+                                out / "gothic_arch",
+                                f"{cfg.label}: tooth-contact border (gothic arch)"))
+            ] if figures else []
+    drawing = submit(draw, jobs, workers) if early else []  # while this process writes on
+    for name, mesh in meshes.items():
+        files.append(write_stl(mesh, out / f"envelope_{name}.stl"))
+    write_bytes(out / "envelope.stl", (out / f"envelope_{primary}.stl").read_bytes())
+    _, bfiles = border_files(jaw, out / "border", settings.goal_distance_mm, subfolders=False,
+                             movements=movements, figures=False, table=btable)
+    if uncertainty is not None:
+        files += uncertainty.files()
+    files += write_csv(out / "metrics.csv", pd.DataFrame(metric_rows))
+    files += write_csv(out / "landmarks.csv", marks)
+    files += write_csv(out / CONVERGENCE_FILE, pd.DataFrame(rounds))
+    write_json(out / "config.json", cfg.raw)
+    if early:
+        list(results(rendering + drawing))  # every figure drawn (or the workers stopped)
+        for (_, _, stem), future in zip(bjobs, rendering):
+            bfiles += write_rendered(stem, future.result())
+        for future in drawing:
+            files += future.result()
+    else:
+        for make, args, stem in bjobs:
+            bfiles += save(make(*args), stem)
+        for job in jobs:
+            files += draw(*job)
+    files += [out / "envelope.stl", out / "config.json", *bfiles]
+    return manifest.write(out, "run", owner.key, {
+        "config": cfg.path, "config_name": cfg.name, "config_label": cfg.label,
+        "config_hash": cfg.hash, "run_key": owner.key, "settings": asdict(settings),
+        "hull": {"methods": [name for name, _, _ in hulls], "primary": primary,
+                 "alpha_mm": alpha_mm,
+                 "alpha_used_mm": meshes[primary].metadata.get("alpha_mm"),
+                 "points": len(points), "include_unsettled": include_unsettled},
+        "frame": FRAME, "length_unit": "mm", "figures": figures,
+        "workers": workers, "backend": backend,
+        **_times(started, earlier, record == _record_size(out), len(rows)),
+        "directions": len(rows),
+        "done": counts["settled"] + counts["not_settled"], **counts,
+        "refinement": {"tolerance_mm": settings.refine_tolerance_mm,
+                       "budget": settings.budget,
+                       "rounds": [{k: r[k] for k in ("round", "directions", "change_mm")}
+                                  for r in rounds]},
+        **({"uncertainty": uncertainty.record(out)} if uncertainty else {}),
+        "versions": versions(),
+    }, files)
+
+
+class _Spread:
+    """A run's progress callback that also submits the border movements' figure jobs to the
+    pool one by one, spread over the first round's movements (each waits behind the few
+    movements already submitted; the bar keeps moving while they are drawn)."""
+
+    def __init__(self, futures: list, jobs: list[tuple], first_round: int, workers: int,
+                 progress: Callable[[int, int, int], None] | None):
+        self.futures, self.jobs, self.workers, self.progress = futures, jobs, workers, progress
+        self.step = max(1, first_round // (len(jobs) + 1))
+        self.computed, self.last = 0, None
+
+    def __call__(self, done: int, total: int, failed: int) -> None:
+        if self.progress:
+            self.progress(done, total, failed)
+        if self.last is not None and done > self.last:
+            self.computed += done - self.last
+        self.last = done
+        while self.jobs and self.computed >= self.step * (len(self.futures) + 1):
+            self.futures += submit(rendered, [self.jobs.pop(0)], self.workers)
+
+    def submit_rest(self) -> None:
+        """Submit the jobs not yet submitted (a run that computed few movements)."""
+        self.futures += submit(rendered, self.jobs, self.workers)
+        self.jobs = []
 
 
 def draw(plot: Callable, args: tuple) -> list[Path]:
     """``plot(*args)``: one figure of a result, drawn on a worker; the files it wrote."""
     return plot(*args)
+
+
+def rendered(make: Callable, args: tuple) -> tuple[bytes, bytes]:
+    """The PNG and SVG of the figure ``make(*args)``, drawn on a worker (this process writes
+    them once the folder's movements are recorded)."""
+    return render(make(*args))
 
 
 def movement_counts(rows: list[dict]) -> dict[str, int]:
