@@ -6,14 +6,12 @@ read over drawn on each path. PNG and SVG; matplotlib's object API."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 
 from ..analysis import clinical
 from ..control.movement import Trajectory
-from .style import save
 
 SIDE_COLOURS = {"left": "C1", "right": "C2"}
 
@@ -76,8 +74,3 @@ def condylar_figure(movements: dict[str, Trajectory], title: str) -> Figure:
                  f"{clinical.CONDYLAR_PATH_MM:g} mm (thick line); + the intercuspal position",
                  fontsize=10)
     return fig
-
-
-def plot_condylar(movements: dict[str, Trajectory], stem: Path, title: str) -> list[Path]:
-    """:func:`condylar_figure` as ``stem``.png and .svg."""
-    return save(condylar_figure(movements, title), stem)

@@ -1,8 +1,10 @@
 """Figures of movements: incisor and condyle paths in three views, activations as small
 multiples by muscle group, and the per-muscle bars of a border movement. Written as PNG and
 SVG; matplotlib's object API (no global state), so workers and tests can draw concurrently.
-Each ``*_figure`` function builds the figure, its ``plot_*`` twin writes it; colours and panels
-are :mod:`envelope.outputs.style`'s."""
+Each ``*_figure`` function builds the figure, and ``plot_paths`` and ``plot_activations``
+write theirs (the border bars are written with the border movements' other figures:
+:func:`envelope.outputs.movements.border_figures`); colours and panels are
+:mod:`envelope.outputs.style`'s."""
 
 from __future__ import annotations
 
@@ -120,9 +122,3 @@ def border_bars_figure(m: Trajectory, max_force_n: np.ndarray, title: str,
               title="bar (in the muscle's colour)", title_fontsize=8)
     ax.set_title(title)
     return fig
-
-
-def plot_border_bars(m: Trajectory, max_force_n: np.ndarray, stem: Path, title: str,
-                     holding: np.ndarray | None = None) -> list[Path]:
-    """:func:`border_bars_figure` as ``stem``.png and .svg."""
-    return save(border_bars_figure(m, max_force_n, title, holding), stem)
