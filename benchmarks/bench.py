@@ -8,7 +8,7 @@ per second per core, the wall time and parallel efficiency of a 400-direction en
 and its samples' result folders apart), with the cost per envelope movement and its ratio to
 the 60 ms of issue 14 ("today", before the faster movement), and `make envelope` of the
 default against the 2001 jaw (issue 23: at most 1.5 x); issue 22's: the default's envelope
-movement with and without the slow step, a plain run's cost per movement (the difference of a
+movement at 0.1 ms, with the slow step and with the envelope's step, a plain run's cost per movement (the difference of a
 200- and a 400-direction run), its whole-run parallel efficiency and the time after its last
 movement; the force envelope of issue 24: a force-gape curve, the least effort per movement
 and the force measures per envelope against what they add to `make envelope`, and the vertical
@@ -141,26 +141,35 @@ def force_case(workers: int = 2) -> None:
 
 def stepping_case(count: int = 40) -> None:
     """Issue 22: the default jaw's envelope movement (goals over the sphere, ending when they
-    settle) with the 0.1 ms step throughout and with the config's slow step."""
+    settle, stepped as an envelope run steps them) with the 0.1 ms step throughout, with the
+    slow step (0.5 ms while slow, 0.1 ms else: how a border movement is stepped) and with the
+    config's envelope stepping (0.2 ms when fast); the movements interleaved, best of three."""
     from envelope.config.loader import parse_config
     from envelope.explore.directions import directions as sphere
 
-    raw = load_config("configs/default.toml").raw
-    fine = {**raw, "simulation": {**raw["simulation"], "slow_time_step_s": 1e-4}}
+    cfg = load_config("configs/default.toml")
+    sim = cfg.raw["simulation"]
+    fine = parse_config({**cfg.raw, "simulation": {**sim, "slow_time_step_s": 1e-4,
+                                                    "envelope_time_step_s": 1e-4}}, "0.1 ms")
+    slow = parse_config({**cfg.raw, "simulation": {**sim, "envelope_time_step_s": 1e-4}},
+                        "0.1 ms, 0.5 ms while slow")
     goals = sphere(count) * 0.06
-    costs = {}
-    for label, cfg in (("0.1 ms throughout", parse_config(fine, "default, 0.1 ms")),
-                       ("the config's slow step", load_config("configs/default.toml"))):
-        jaw = JawModel(cfg)
+    cases = {"0.1 ms throughout": JawModel(fine), "0.5 ms while slow": JawModel(slow),
+             "the config's envelope stepping": JawModel(cfg)}
+    costs = dict.fromkeys(cases, np.inf)
+    for jaw in cases.values():
         simulate(jaw, goals[0])
-        t0 = time.perf_counter()
-        for g in goals:
-            simulate(jaw, g)
-        costs[label] = (time.perf_counter() - t0) / count
+    for _ in range(3):
+        for label, jaw in cases.items():
+            step = jaw.config.simulation.envelope_time_step_s
+            t0 = time.perf_counter()
+            for g in goals:
+                simulate(jaw, g, time_step_s=step)
+            costs[label] = min(costs[label], (time.perf_counter() - t0) / count)
+    for label, cost in costs.items():
         print(f"default jaw, {count} envelope movements over the sphere, {label}: "
-              f"{costs[label] * 1000:.1f} ms per movement (target <= 25 ms)")
-    slow, fine_ = costs["the config's slow step"], costs["0.1 ms throughout"]
-    print(f"the slow step: {slow / fine_:.2f} x the cost")
+              f"{cost * 1000:.1f} ms per movement (target <= 25 ms), "
+              f"{cost / costs['0.1 ms throughout']:.2f} x 0.1 ms throughout")
 
 
 def run_case(workers: int = 2) -> None:

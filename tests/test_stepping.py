@@ -27,7 +27,7 @@ def _stepped(**simulation) -> JawModel:
 @pytest.fixture(scope="module")
 def fine() -> JawModel:
     """The 2001 jaw with the 0.1 ms step throughout."""
-    return _stepped(slow_time_step_s=1e-4, slow_speed_mm_per_s=50.0)
+    return _stepped(slow_time_step_s=1e-4, slow_speed_mm_per_s=50.0, envelope_time_step_s=1e-4)
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +68,8 @@ def test_the_border_movements_end_where_the_fine_step_ends_them(fine, coarse):
     lands no farther from it than the 0.1 ms step does, give or take the settle rule's
     0.1 mm (a movement ends once its mean moved less than that in 0.1 s; measured: the 0.1 ms
     step 0-0.12 mm from the reference, the slow step 0-0.17 mm, at most 0.12 mm farther)."""
-    reference = _stepped(time_step_s=5e-5, slow_time_step_s=5e-5, slow_speed_mm_per_s=50.0)
+    reference = _stepped(time_step_s=5e-5, slow_time_step_s=5e-5, slow_speed_mm_per_s=50.0,
+                         envelope_time_step_s=5e-5)
     for name, u in BORDER_DIRECTIONS.items():
         goal = np.asarray(u, float) * 0.06
         ends = [simulate(j, goal) for j in (reference, fine, coarse)]
