@@ -25,14 +25,18 @@ envelope: $(STAMP)
 # `make test`: the whole suite (what CI runs, .ci/run); `make test-fast` leaves out the tests
 # marked slow (the interruption of real runs, the border and mobile-hyoid runs through the CLI:
 # about a minute and a half) while developing.
+# On two processes (pytest-xdist); loadgroup keeps the tests that share a module's fixture on
+# one worker and, with the collection order kept, runs the slow groups first (tests/conftest.py).
+PYTEST_XDIST := -n 2 --dist loadgroup --no-loadscope-reorder
+
 test: $(STAMP)
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q $(PYTEST_XDIST)
 
 test-fast: $(STAMP)
-	$(BIN)/pytest -q -m "not slow"
+	$(BIN)/pytest -q $(PYTEST_XDIST) -m "not slow"
 
 test-slow: $(STAMP)
-	$(BIN)/pytest -q -m slow
+	$(BIN)/pytest -q $(PYTEST_XDIST) -m slow
 
 # The API reference (pdoc, the docs extra) from the docstrings of the envelope package.
 docs: $(STAMP)

@@ -6,9 +6,18 @@ and the CI rule that the only checks of a path may not skip (tests/ci_rules.py).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
-import numpy as np
+# One BLAS thread per test process (and for the runs it starts, which inherit the environment),
+# set before numpy is first imported: the model's matrices are tiny, and OpenBLAS's second
+# thread spinning against the other xdist worker or a run's own workers made SciPy's SLSQP in
+# tests/test_statics_force.py take 31 s instead of 1.9 s (measured on 2 busy cores). A value
+# the user sets is kept.
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 import pytest
 # CI=true: the only checks of the browser and dask paths may not skip (a hook, found by name)
 from ci_rules import pytest_runtest_makereport  # noqa: F401
@@ -149,3 +158,47 @@ def small_envelope(tmp_path_factory):
     rows = run_directions(load_config(KOOLSTRA_TOML), settings,
                         tmp_path_factory.mktemp("small_envelope"), workers=1)
     return settings, rows
+
+
+# -- pytest-xdist (`make test`: -n 2 --dist loadgroup) ---------------------------------------
+
+_SHARED_SCOPES = ("module", "class", "package")
+
+
+@pytest.hookimpl(trylast=True)  # after pytest's own reordering for parametrized fixtures
+def pytest_collection_modifyitems(config, items):
+    """In an xdist worker: keep together the tests that share a module- or class-scoped
+    fixture (an xdist_group per set of such tests, so that a module's envelope run, dask
+    cluster or interrupted run is computed once, on one worker), and send the groups holding
+    slow tests first (the longest jobs first: the short tests fill the end on both workers).
+    Serial runs are left as collected."""
+    if "PYTEST_XDIST_WORKER" not in os.environ:
+        return
+    parent: dict[int, int] = {}
+
+    def find(i: int) -> int:
+        while parent.setdefault(i, i) != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    owner: dict[tuple, int] = {}  # (module, fixture) -> the first test that uses it
+    for i, item in enumerate(items):
+        find(i)
+        info = getattr(item, "_fixtureinfo", None)
+        for name, defs in (info.name2fixturedefs.items() if info else ()):
+            if defs and defs[-1].scope in _SHARED_SCOPES:
+                key = (item.module.__name__ if hasattr(item, "module") else "", name)
+                j = owner.setdefault(key, i)
+                parent[find(i)] = find(j)
+    members: dict[int, list[int]] = {}
+    for i in range(len(items)):
+        members.setdefault(find(i), []).append(i)
+    for idx in members.values():
+        if len(idx) > 1:  # named by its first test: the same name in every worker
+            for i in idx:
+                items[i].add_marker(pytest.mark.xdist_group(items[idx[0]].nodeid))
+    slow = {root: any(items[i].get_closest_marker("slow") for i in idx)
+            for root, idx in members.items()}
+    units = sorted(members.items(), key=lambda unit: (not slow[unit[0]], unit[1][0]))
+    items[:] = [items[i] for _, idx in units for i in idx]
