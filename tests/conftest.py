@@ -163,14 +163,48 @@ def small_envelope(tmp_path_factory):
 # -- pytest-xdist (`make test`: -n 2 --dist loadgroup) ---------------------------------------
 
 _SHARED_SCOPES = ("module", "class", "package")
+#: the tests (or the first test of a group, whose setup runs its module's fixture) that took
+#: 10 s or more in a serial run, with that time in seconds (measured on 2 busy cores, pytest
+#: --durations): sent first, longest first, so that no long job is left for the end. A test
+#: marked slow and not listed counts 20 s; the rest are short. Only the order depends on it.
+_SECONDS = {
+    "test_ctrl_c_with_two_loky_workers_exits_130_keeping_the_finished_movements": 75,
+    "test_ctrl_c_on_a_dask_cluster_exits_130_keeping_the_finished_movements": 65,
+    "test_an_example_runs_and_writes_its_outputs[sweep]": 70,
+    "test_a_population_writes_its_tables_meshes_figures_and_manifest": 100,  # + flat, dask
+    "test_an_example_runs_and_writes_its_outputs[comparison]": 53,
+    "test_an_interrupted_sweep_resumes_without_recomputing": 70,
+    "test_border_writes_the_table_and_every_movement": 34,
+    "test_a_rerun_that_reuses_every_movement_keeps_the_times_of_the_computation": 31,
+    "test_run_uncertainty_gives_percentiles_of_every_measure_and_the_band": 29,
+    "test_an_example_runs_and_writes_its_outputs[envelope_run]": 28,
+    "test_a_run_of_other_settings_is_refused_before_anything_changes[argv0-words0]": 45,
+    "test_a_failed_run_is_recorded_and_the_others_finish": 24,
+    "test_workers_end_when_their_parent_is_killed": 22,
+    "test_resuming_says_how_many_movements_are_reused_and_computed": 21,
+    "test_a_cold_cache_prints_the_compile_notice_before_the_first_movement": 19,
+    "test_a_mutated_config_passes_check_or_is_refused_naming_the_key": 19,
+    "test_two_workers_equal_one": 18,
+    "test_dask_backend_equals_local": 25,
+    "test_run_of_the_mobile_hyoid": 17,
+    "test_page_is_self_contained_with_every_figure_embedded": 40,  # + the browser tests
+    "test_a_damaged_config_file_passes_check_or_is_refused_in_one_line": 15,
+    "test_a_loaded_result_is_the_object_a_run_returns": 15,
+    "test_an_envelope_compared_with_itself_differs_in_nothing": 14,
+    "test_the_border_table_is_border_csv": 12,
+    "test_a_command_line_is_refused_in_one_line_or_reaches_the_computation": 12,
+    "test_run_writes_a_watertight_envelope_matching_its_metrics": 11,
+    "test_random_folder_operations_lose_nothing_and_refusals_change_nothing": 11,
+    "test_an_envelope_carries_the_holding_and_force_measures": 15,
+}
 
 
 @pytest.hookimpl(trylast=True)  # after pytest's own reordering for parametrized fixtures
 def pytest_collection_modifyitems(config, items):
     """In an xdist worker: keep together the tests that share a module- or class-scoped
     fixture (an xdist_group per set of such tests, so that a module's envelope run, dask
-    cluster or interrupted run is computed once, on one worker), and send the groups holding
-    slow tests first (the longest jobs first: the short tests fill the end on both workers).
+    cluster or interrupted run is computed once, on one worker), and send the long groups and
+    tests first, longest first (``_SECONDS``: the short tests fill the end on both workers).
     Serial runs are left as collected."""
     if "PYTEST_XDIST_WORKER" not in os.environ:
         return
@@ -198,7 +232,10 @@ def pytest_collection_modifyitems(config, items):
         if len(idx) > 1:  # named by its first test: the same name in every worker
             for i in idx:
                 items[i].add_marker(pytest.mark.xdist_group(items[idx[0]].nodeid))
-    slow = {root: any(items[i].get_closest_marker("slow") for i in idx)
-            for root, idx in members.items()}
-    units = sorted(members.items(), key=lambda unit: (not slow[unit[0]], unit[1][0]))
-    items[:] = [items[i] for _, idx in units for i in idx]
+
+    def seconds(i: int) -> float:
+        listed = _SECONDS.get(items[i].name)
+        return listed if listed is not None else 20.0 if items[i].get_closest_marker("slow") else 0.0
+
+    units = sorted(members.values(), key=lambda idx: (-sum(map(seconds, idx)), idx[0]))
+    items[:] = [items[i] for idx in units for i in idx]

@@ -334,6 +334,11 @@ def test_a_cold_cache_prints_the_compile_notice_before_the_first_movement(tmp_pa
     own, filled by its first movement or here) a command loads it and says nothing."""
     command = [sys.executable, "-m", "envelope.cli", "simulate", "--config", str(KOOLSTRA_TOML),
                "--goal", "0", "0", "-5", "--duration", "0.05"]
+    # the command's imports, timed alike just before (3 s idle; far more while the other test
+    # process and its runs load both cores): the notice is due that long plus its delay
+    started = time.monotonic()
+    subprocess.run([sys.executable, "-c", "import envelope.cli"], check=True)
+    imported = time.monotonic() - started
     cold = subprocess.Popen([*command, "--out", str(tmp_path / "cold")],
                             env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")},
                             stderr=subprocess.PIPE, text=True)
@@ -345,7 +350,7 @@ def test_a_cold_cache_prints_the_compile_notice_before_the_first_movement(tmp_pa
         cold.kill()
         cold.communicate()
     assert first_line == f"envelope simulate: {movement.COMPILING}\n"
-    assert waited < movement.COMPILE_NOTICE_S + 10.0  # import (3 s), then the notice delay
+    assert waited < imported + movement.COMPILE_NOTICE_S + 7.0  # import, the notice delay
     for name in ("filled", "warm"):  # the first may compile the suite's cache
         warm = subprocess.run([*command, "--out", str(tmp_path / name)], capture_output=True,
                               text=True)
