@@ -24,9 +24,12 @@ from conftest import KOOLSTRA_TOML, ROOT
 
 pytestmark = pytest.mark.slow  # two full runs per backend: ~40 s (make test-slow)
 
-START_TIMEOUT_S = 60  # start-up, the workers' imports and the first movements (~3.5 s here)
+# START_ and RUN_TIMEOUT_S only stop a hung run (no speed is asserted): wide enough for
+# `make test`'s other process and its runs loading both cores (the resumed population took over
+# 120 s with the machine loaded 5-fold); the exit after the signal is part of the behaviour.
+START_TIMEOUT_S = 300  # start-up, the workers' imports and the first movements (~3.5 s here)
 EXIT_TIMEOUT_S = 30  # from the signal to the exit (measured 0.3 s)
-RUN_TIMEOUT_S = 120  # the resumed run: the rest of the movements, borders, hulls, figures
+RUN_TIMEOUT_S = 600  # the resumed run: the rest of the movements, borders, hulls, figures
 
 
 def _argv(small_envelope, out: Path, *backend: str) -> list[str]:
