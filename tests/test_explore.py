@@ -163,10 +163,10 @@ def test_unknown_backend(default_config, tmp_path):
 def test_failed_movement_is_recorded_and_run_goes_on(default_config, tmp_path, monkeypatch):
     real = explore.simulate
 
-    def flaky(jaw, goal, duration):
+    def flaky(jaw, goal, duration, time_step_s=None):
         if goal[2] > 0.03:  # the upward directions fail
             raise FloatingPointError("injected NaN")
-        return real(jaw, goal, duration)
+        return real(jaw, goal, duration, time_step_s=time_step_s)
 
     monkeypatch.setattr(explore, "simulate", flaky)
     rows = run_directions(default_config, RunSettings(4, 60.0, 0.05, **NO_REFINE), tmp_path, workers=1)

@@ -109,6 +109,7 @@ def test_a_folder_as_config_is_refused(tmp_path, capsys):
     ({"time_step_s = 0.0001": "time_step_s = 1e-9"}, "integration steps per movement"),
     ({"time_step_s = 0.0001": "time_step_s = 1e-6",
       "slow_time_step_s = 0.0005": "slow_time_step_s = 1e-6",
+      "envelope_time_step_s = 0.0002": "envelope_time_step_s = 1e-6",
       "control_interval_s = 0.001": "control_interval_s = 1e-6"},
      "simulation: (duration + extension_s) / controller.control_interval_s = 1.5e+06 samples "
      "per movement; "

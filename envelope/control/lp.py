@@ -55,6 +55,7 @@ from numba import njit
 from ..config.schema import LPForm, Objective
 from ..model.jaw import CONTACT_NAMES, TOOTH_CONTACTS, WALL_NAMES, JawModel
 from ..model.muscle import excitation_for
+from ..model.rigid import inverse3_into, quat_to_matrix_into, world_inertia_into
 from . import simplex
 
 #: the objectives and LP forms as the compiled code knows them
@@ -197,7 +198,8 @@ def fill_problem(kernel, x, incisor_body, goal, ctl, ws, lw):
         for k in range(6):
             cols[k, i] = muscle_wrench[i, k] * span
             fixed[k] -= muscle_wrench[i, k] * above
-    R = _rotation(q, lw.R)
+    R = lw.R
+    quat_to_matrix_into(q, R)
     r0 = R[0, 0] * incisor_body[0] + R[0, 1] * incisor_body[1] + R[0, 2] * incisor_body[2]
     r1 = R[1, 0] * incisor_body[0] + R[1, 1] * incisor_body[1] + R[1, 2] * incisor_body[2]
     r2 = R[2, 0] * incisor_body[0] + R[2, 1] * incisor_body[1] + R[2, 2] * incisor_body[2]
@@ -223,47 +225,11 @@ def fill_problem(kernel, x, incisor_body, goal, ctl, ws, lw):
 
 
 @njit(cache=True, inline="always")
-def _rotation(q, R):
-    """The rotation matrix of the unit quaternion ``q`` into ``R`` (3, 3), returned
-    (:func:`~envelope.model.rigid.quat_to_matrix` in place)."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    R[0, 0] = 1 - 2 * (y * y + z * z)
-    R[0, 1] = 2 * (x * y - w * z)
-    R[0, 2] = 2 * (x * z + w * y)
-    R[1, 0] = 2 * (x * y + w * z)
-    R[1, 1] = 1 - 2 * (x * x + z * z)
-    R[1, 2] = 2 * (y * z - w * x)
-    R[2, 0] = 2 * (x * z - w * y)
-    R[2, 1] = 2 * (y * z + w * x)
-    R[2, 2] = 1 - 2 * (x * x + y * y)
-    return R
-
-
-@njit(cache=True, inline="always")
 def _inverse_world_inertia(R, inertia_body, M, out):
     """``(R I_body R^T)^-1`` [1/(kg m^2)] into ``out``, returned, with ``M`` (3, 3) as
-    scratch: :func:`~envelope.model.rigid.world_inertia` and
-    :func:`~envelope.model.rigid.inverse3` in place, the same arithmetic."""
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = (R[i, 0] * inertia_body[0, j] + R[i, 1] * inertia_body[1, j]
-                         + R[i, 2] * inertia_body[2, j])
-    for i in range(3):
-        for j in range(3):
-            M[i, j] = out[i, 0] * R[j, 0] + out[i, 1] * R[j, 1] + out[i, 2] * R[j, 2]
-    out[0, 0] = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
-    out[0, 1] = M[0, 2] * M[2, 1] - M[0, 1] * M[2, 2]
-    out[0, 2] = M[0, 1] * M[1, 2] - M[0, 2] * M[1, 1]
-    out[1, 0] = M[1, 2] * M[2, 0] - M[1, 0] * M[2, 2]
-    out[1, 1] = M[0, 0] * M[2, 2] - M[0, 2] * M[2, 0]
-    out[1, 2] = M[0, 2] * M[1, 0] - M[0, 0] * M[1, 2]
-    out[2, 0] = M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]
-    out[2, 1] = M[0, 1] * M[2, 0] - M[0, 0] * M[2, 1]
-    out[2, 2] = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
-    det = M[0, 0] * out[0, 0] + M[0, 1] * out[1, 0] + M[0, 2] * out[2, 0]
-    for i in range(3):
-        for j in range(3):
-            out[i, j] /= det
+    scratch."""
+    world_inertia_into(R, inertia_body, M)
+    inverse3_into(M, out)
     return out
 
 
@@ -295,7 +261,7 @@ def unilateral_rows(kernel, q, ws, cols, fixed, W, kinds, effort):
     lw.cols[:] = cols
     lw.fixed[:] = fixed
     lw.W[:] = W
-    _rotation(q, lw.R)
+    quat_to_matrix_into(q, lw.R)
     m, k = fill_rows(kernel, ws, kinds, effort, lw)
     return (lw.c[:n + k].copy(), lw.G[:m, :n + k].copy(), lw.h[:m].copy(),
             lw.upper[:n + k].copy())
@@ -423,7 +389,7 @@ def choose(ctl, kernel, q, cols, fixed, W, ws):
     lw.cols[:] = cols
     lw.fixed[:] = fixed
     lw.W[:] = W
-    _rotation(q, lw.R)
+    quat_to_matrix_into(q, lw.R)
     status = choose_into(ctl, kernel, ws, lw)
     return lw.A.copy(), status
 

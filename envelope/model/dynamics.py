@@ -273,9 +273,20 @@ def _hyoid_tissue(kernel, hyoid, H6, HK6, HD6):
         HD6[3 + k, 3 + k] -= cr
 
 
-@njit(cache=True, inline="always")
-def _evaluate(kernel, x, ws):
-    """The body of :func:`evaluate`, inlined into the step loop (:func:`advance`)."""
+@njit(cache=True)
+def evaluate(kernel, x, ws):
+    """Evaluate every force element at the state ``x`` (:class:`StateArrays`) into ``ws``
+    (:class:`Workspace`): the mandible's wrench about its centre of mass ``F6`` [N, N m]
+    (gravity included, gyroscopic term excluded), its stiffness ``K6`` and damping ``D6``, the
+    same for the hyoid (``H6``, ``HK6``, ``HD6``: its own muscles, the suprahyoids' pull and,
+    when mobile, its tissue), the force of every element [N], each muscle's unit wrench on the
+    mandible ``muscle_wrench`` (n, 6; zero for the hyoid's own muscles) and on the hyoid
+    ``hyoid_wrench`` and active force per unit activation ``muscle_gain`` [N] at its present
+    length and velocity, the gaps of the contacts then the walls [m] (negative = overlap), the
+    generalised direction ``(n, r x n)`` of every element's force on the mandible, loaded or
+    not (``element_g``: contacts, walls, ligaments; n the unit direction of its push or pull,
+    r its point relative to the centre of mass), and both bodies' rotation matrices (which
+    :func:`integrate` steps from)."""
     p, v, w, a, hyoid = x.p, x.v, x.w, x.a, x.hyoid
     R = ws.rotation
     quat_to_matrix_into(x.q, R)
@@ -405,23 +416,6 @@ def _evaluate(kernel, x, ws):
     _symmetrise(HD6)
 
 
-@njit(cache=True)
-def evaluate(kernel, x, ws):
-    """Evaluate every force element at the state ``x`` (:class:`StateArrays`) into ``ws``
-    (:class:`Workspace`): the mandible's wrench about its centre of mass ``F6`` [N, N m]
-    (gravity included, gyroscopic term excluded), its stiffness ``K6`` and damping ``D6``, the
-    same for the hyoid (``H6``, ``HK6``, ``HD6``: its own muscles, the suprahyoids' pull and,
-    when mobile, its tissue), the force of every element [N], each muscle's unit wrench on the
-    mandible ``muscle_wrench`` (n, 6; zero for the hyoid's own muscles) and on the hyoid
-    ``hyoid_wrench`` and active force per unit activation ``muscle_gain`` [N] at its present
-    length and velocity, the gaps of the contacts then the walls [m] (negative = overlap), the
-    generalised direction ``(n, r x n)`` of every element's force on the mandible, loaded or
-    not (``element_g``: contacts, walls, ligaments; n the unit direction of its push or pull,
-    r its point relative to the centre of mass), and both bodies' rotation matrices (which
-    :func:`integrate` steps from)."""
-    _evaluate(kernel, x, ws)
-
-
 @njit(cache=True, inline="always")
 def _solve_spd6(A, b):
     """Solve the symmetric positive definite 6x6 system A x = b by Cholesky, in place: the
@@ -500,5 +494,5 @@ def advance(kernel, x, excitation, dt, n_steps, evaluated, ws):
     Python costs more than evaluating them."""
     for k in range(n_steps):
         if k > 0 or not evaluated:
-            _evaluate(kernel, x, ws)
+            evaluate(kernel, x, ws)
         integrate(kernel, x, excitation, dt, ws)

@@ -61,9 +61,8 @@ def world_inertia(R: np.ndarray, inertia_body: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def inverse3(M: np.ndarray) -> np.ndarray:
-    """The inverse of an invertible 3x3 matrix by its adjugate."""
-    out = np.empty((3, 3))
+def inverse3_into(M: np.ndarray, out: np.ndarray) -> None:
+    """Fill the 3x3 ``out`` with the inverse of the invertible 3x3 ``M`` by its adjugate."""
     out[0, 0] = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
     out[0, 1] = M[0, 2] * M[2, 1] - M[0, 1] * M[2, 2]
     out[0, 2] = M[0, 1] * M[1, 2] - M[0, 2] * M[1, 1]
@@ -74,7 +73,17 @@ def inverse3(M: np.ndarray) -> np.ndarray:
     out[2, 1] = M[0, 1] * M[2, 0] - M[0, 0] * M[2, 1]
     out[2, 2] = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
     det = M[0, 0] * out[0, 0] + M[0, 1] * out[1, 0] + M[0, 2] * out[2, 0]
-    return out / det
+    for i in range(3):
+        for k in range(3):
+            out[i, k] /= det
+
+
+@njit(cache=True, inline="always")
+def inverse3(M: np.ndarray) -> np.ndarray:
+    """The inverse of an invertible 3x3 matrix by its adjugate."""
+    out = np.empty((3, 3))
+    inverse3_into(M, out)
+    return out
 
 
 @njit(cache=True)
