@@ -45,9 +45,9 @@ Input the tool cannot mean (a goal farther than 200 mm, or one in metres; a nega
 a folder that cannot be written) raises :class:`InputError`, a ``ValueError`` naming the
 argument, before anything is computed; a bad config raises :class:`ConfigError`.
 
-The first movement after installing compiles the model (about a minute, once; numba caches
+The first movement after installing compiles the model (a minute or two, once; numba caches
 it): when preparing the first movement of a process takes longer than a few seconds, the
-library logs ``compiling the model (first run only, about a minute)`` at INFO level on the
+library logs ``compiling the model (first run only, a minute or two)`` at INFO level on the
 ``envelope`` logger; it never prints.
 """
 

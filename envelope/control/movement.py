@@ -30,7 +30,7 @@ from . import lp, simplex
 log = logging.getLogger(__name__)
 #: logged (INFO, logger ``envelope``) when a movement is still being prepared after
 #: :data:`COMPILE_NOTICE_S` in a process that has not run one yet: numba compiling the model
-COMPILING = "compiling the model (first run only, about a minute)"
+COMPILING = "compiling the model (first run only, a minute or two)"
 #: loading the compiled model from numba's cache takes about a second, compiling it a minute
 COMPILE_NOTICE_S = 3.0
 
