@@ -31,9 +31,9 @@ def _problem(jaw, state, goal_mm, velocity_feedback_s=0.0):
     return out, cols, fixed, W
 
 
-def _choose(jaw, state, out, cols, fixed, W, lp_form):
+def _choose(jaw, out, cols, fixed, W, lp_form):
     ctl = control.control_params(jaw)._replace(lp_form=lp_form)
-    return control.choose(ctl, jaw.kernel, state.q, cols, fixed, W, out)
+    return control.choose(ctl, jaw.kernel, cols, fixed, W, out)
 
 
 def _point_accelerations(jaw, state, out, wrench):
@@ -58,14 +58,13 @@ def test_bounds_only_is_the_optimum_of_its_lp():
 
 def test_roll_limited_lp_is_optimal_within_its_limit(jaw):
     rng = np.random.default_rng(3)
-    state = jaw.settle_rest()
     for _ in range(20):
         cols = rng.normal(size=(6, 24)) * 50
         fixed = rng.normal(size=6)
         W = rng.normal(size=6)
         ctl = control.control_params(jaw)._replace(lp_form=control.ROLL_LIMITED,
                                                    roll_limit=0.5)
-        A, status = control.choose(ctl, jaw.kernel, state.q, cols, fixed, W, jaw.workspace())
+        A, status = control.choose(ctl, jaw.kernel, cols, fixed, W, jaw.workspace())
         roll = cols[3]
         ref = linprog(-(cols.T @ W), A_ub=np.vstack([roll, -roll]),
                       b_ub=[0.5 - fixed[3], 0.5 + fixed[3]], bounds=[(0, 1)] * 24,
@@ -86,9 +85,9 @@ def test_contact_aware_lp_pushes_no_loaded_tooth_harder(jaw):
     out, cols, fixed, W = _problem(jaw, state, (0.0, 0.0, 60.0))
     loaded_teeth = np.nonzero(out.contact_force[TOOTH_CONTACTS] > 0)[0] + TOOTH_CONTACTS.start
     assert len(loaded_teeth) >= 2  # the rest position sits on its teeth
-    A_paper, _ = _choose(jaw, state, out, cols, fixed, W, control.BOUNDS_ONLY)
+    A_paper, _ = _choose(jaw, out, cols, fixed, W, control.BOUNDS_ONLY)
     assert A_paper[jaw.indices(*CLOSERS)].min() == 1.0
-    A, status = _choose(jaw, state, out, cols, fixed, W, control.CONTACT_AWARE)
+    A, status = _choose(jaw, out, cols, fixed, W, control.CONTACT_AWARE)
     assert status == simplex.OPTIMAL
     base = _point_accelerations(jaw, state, out, fixed)
     now = _point_accelerations(jaw, state, out, fixed + cols @ A)
@@ -106,7 +105,7 @@ def test_contact_aware_reactions_are_taken_only_where_needed(jaw):
     state = m.end_state  # protruding: condyles on their eminences, molars and ligaments loaded
     out, cols, fixed, W = _problem(jaw, state, (60.0, 0.0, 0.0), 0.01)
     kinds = control.element_kinds(len(jaw.ligament_names))
-    c, G, h, upper = control.unilateral_rows(jaw.kernel, state.q, out, cols, fixed, W, kinds,
+    c, G, h, upper = control.unilateral_rows(jaw.kernel, out, cols, fixed, W, kinds,
                                              jaw.config.controller.effort_weight)
     n = cols.shape[1]
     assert G.shape[1] > n  # gliding elements are loaded
@@ -145,8 +144,7 @@ def test_warm_started_lp_gives_the_cold_decision(jaw, lp_form):
                                (lw.cols, lw.fixed, lw.W, lw.a_lo, lw.a_hi)):
             np.testing.assert_array_equal(fresh, kept)
         status = control.choose_into(params, jaw.kernel, out, lw)
-        A, status_cold = control.choose(params, jaw.kernel, state.q, lw.cols, lw.fixed, lw.W,
-                                        out)
+        A, status_cold = control.choose(params, jaw.kernel, lw.cols, lw.fixed, lw.W, out)
         assert status == status_cold == simplex.OPTIMAL
         np.testing.assert_allclose(lw.A, A, rtol=0, atol=1e-7)  # the simplex's tolerance
         warm += int(lw.tableau.stats[simplex.WARM])

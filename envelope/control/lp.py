@@ -55,7 +55,7 @@ from numba import njit
 from ..config.schema import LPForm, Objective
 from ..model.jaw import CONTACT_NAMES, TOOTH_CONTACTS, WALL_NAMES, JawModel
 from ..model.muscle import excitation_for
-from ..model.rigid import inverse3_into, quat_to_matrix_into, world_inertia_into
+from ..model.rigid import inverse3_into, world_inertia_into
 from . import simplex
 
 #: the objectives and LP forms as the compiled code knows them
@@ -122,7 +122,6 @@ class LPWork(NamedTuple):
     a_hi: np.ndarray
     A: np.ndarray  # (n,) the decision, muscle factors in [0, 1]
     u: np.ndarray  # (n,) the excitations that realise it
-    R: np.ndarray  # (3, 3) the mandible's orientation
     inv_inertia: np.ndarray  # (3, 3) its inverse inertia in the skull frame [1/(kg m^2)]
     scratch: np.ndarray  # (3, 3)
     mg: np.ndarray  # (6,) M^-1 g of one element
@@ -150,7 +149,7 @@ def lp_work(n, n_elements):
     E = max(n_elements, 2)  # the roll_limited form has two rows
     return LPWork(np.zeros((6, n)), np.zeros(6), np.zeros(6), np.zeros(n), np.zeros(n),
                   np.zeros(n), np.zeros(n), np.zeros((3, 3)), np.zeros((3, 3)),
-                  np.zeros((3, 3)), np.zeros(6), np.zeros(n + E), np.zeros((E, n + E)),
+                  np.zeros(6), np.zeros(n + E), np.zeros((E, n + E)),
                   np.zeros(E), np.zeros(n + E), np.zeros(E, dtype=np.int64),
                   np.zeros(E, dtype=np.int64), np.zeros(E, dtype=np.int64),
                   np.zeros(E, dtype=np.int64), simplex.tableau(E, n + E),
@@ -178,8 +177,8 @@ def control_problem(kernel, x, incisor_body, goal, ctl, ws):
 @njit(cache=True)
 def fill_problem(kernel, x, incisor_body, goal, ctl, ws, lw):
     """:func:`control_problem` into ``lw.cols``, ``lw.fixed``, ``lw.W``, ``lw.a_lo`` and
-    ``lw.a_hi`` (an :class:`LPWork`); also leaves the orientation in ``lw.R``."""
-    p, q, v, w, a = x.p, x.q, x.v, x.w, x.a
+    ``lw.a_hi`` (an :class:`LPWork`)."""
+    p, v, w, a = x.p, x.v, x.w, x.a
     F6, muscle_wrench, muscle_gain = ws.F6, ws.muscle_wrench, ws.muscle_gain
     horizon, weights, moment_scale, floor = ctl.horizon, ctl.weights, ctl.moment_scale, ctl.floor
     tau_a, tau_d = kernel.activation_time_constant, kernel.deactivation_time_constant
@@ -198,8 +197,7 @@ def fill_problem(kernel, x, incisor_body, goal, ctl, ws, lw):
         for k in range(6):
             cols[k, i] = muscle_wrench[i, k] * span
             fixed[k] -= muscle_wrench[i, k] * above
-    R = lw.R
-    quat_to_matrix_into(q, R)
+    R = ws.rotation  # the evaluation's, at this state
     r0 = R[0, 0] * incisor_body[0] + R[0, 1] * incisor_body[1] + R[0, 2] * incisor_body[2]
     r1 = R[1, 0] * incisor_body[0] + R[1, 1] * incisor_body[1] + R[1, 2] * incisor_body[2]
     r2 = R[2, 0] * incisor_body[0] + R[2, 1] * incisor_body[1] + R[2, 2] * incisor_body[2]
@@ -234,13 +232,14 @@ def _inverse_world_inertia(R, inertia_body, M, out):
 
 
 @njit(cache=True)
-def unilateral_rows(kernel, q, ws, cols, fixed, W, kinds, effort):
+def unilateral_rows(kernel, ws, cols, fixed, W, kinds, effort):
     """The ``contact_aware`` LP: objective ``c`` and rows ``G x <= h`` over x = (A, lambda).
 
     An element with generalised direction g = (n, r x n) (``ws.element_g``: its push or pull on
     the mandible, n unit, r its point about the centre of mass) gives its point the
     acceleration ``s = g^T M^-1 R`` along n, M = diag(m, m, m, I) at the present orientation
-    (velocity terms left out). Each loaded element (``kinds``: :data:`NO_PUSH` or
+    (velocity terms left out; the orientation is the evaluation's, ``ws.rotation``). Each
+    loaded element (``kinds``: :data:`NO_PUSH` or
     :data:`GLIDING`) has the row ``s(A, lambda) >= min(0, s(0, 0))``: the decision may
     accelerate the point away from the surface freely, but into it no more than the
     decision-free state already does (so x = 0 is always feasible and h >= 0). A gliding
@@ -261,7 +260,6 @@ def unilateral_rows(kernel, q, ws, cols, fixed, W, kinds, effort):
     lw.cols[:] = cols
     lw.fixed[:] = fixed
     lw.W[:] = W
-    quat_to_matrix_into(q, lw.R)
     m, k = fill_rows(kernel, ws, kinds, effort, lw)
     return (lw.c[:n + k].copy(), lw.G[:m, :n + k].copy(), lw.h[:m].copy(),
             lw.upper[:n + k].copy())
@@ -269,10 +267,10 @@ def unilateral_rows(kernel, q, ws, cols, fixed, W, kinds, effort):
 
 @njit(cache=True)
 def fill_rows(kernel, ws, kinds, effort, lw):
-    """:func:`unilateral_rows` from the problem in ``lw`` (:func:`fill_problem`, with the
-    orientation in ``lw.R``) into ``lw.c[:n + k]``, ``lw.G[:m, :n + k]``, ``lw.h[:m]`` and
-    ``lw.upper[:n + k]``, the elements of the rows and reaction columns into ``lw.rows[:m]``
-    and ``lw.reactions[:k]``. Returns ``(m, k)``."""
+    """:func:`unilateral_rows` from the problem in ``lw`` (:func:`fill_problem`) into
+    ``lw.c[:n + k]``, ``lw.G[:m, :n + k]``, ``lw.h[:m]`` and ``lw.upper[:n + k]``, the
+    elements of the rows and reaction columns into ``lw.rows[:m]`` and ``lw.reactions[:k]``.
+    Returns ``(m, k)``."""
     cols, fixed, W = lw.cols, lw.fixed, lw.W
     n = cols.shape[1]
     element_g, profile_force = ws.element_g, ws.contact_force
@@ -293,7 +291,8 @@ def fill_rows(kernel, ws, kinds, effort, lw):
             reactions[k] = rows[r]
             reaction_of[rows[r]] = k
             k += 1
-    inv_inertia = _inverse_world_inertia(lw.R, kernel.inertia_body, lw.scratch, lw.inv_inertia)
+    inv_inertia = _inverse_world_inertia(ws.rotation, kernel.inertia_body, lw.scratch,
+                                         lw.inv_inertia)
     c, G, h, upper, mg = lw.c, lw.G, lw.h, lw.upper, lw.mg
     eps = effort * math.sqrt(W[0] ** 2 + W[1] ** 2 + W[2] ** 2)
     for i in range(n):  # effort: of equally good patterns the one with the least force
@@ -381,7 +380,7 @@ def _sign_rule(c, A):
 
 
 @njit(cache=True)
-def choose(ctl, kernel, q, cols, fixed, W, ws):
+def choose(ctl, kernel, cols, fixed, W, ws):
     """The muscle factors A of the LP form ``ctl.lp_form`` (:class:`ControlParams`) at the
     evaluation ``ws`` and the solver status (:data:`envelope.control.simplex.OPTIMAL` or a
     failure code); a cold solve in fresh arrays (:func:`choose_into` in an :class:`LPWork`)."""
@@ -389,7 +388,6 @@ def choose(ctl, kernel, q, cols, fixed, W, ws):
     lw.cols[:] = cols
     lw.fixed[:] = fixed
     lw.W[:] = W
-    quat_to_matrix_into(q, lw.R)
     status = choose_into(ctl, kernel, ws, lw)
     return lw.A.copy(), status
 

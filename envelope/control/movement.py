@@ -256,6 +256,13 @@ def _settled(incisor, k, window, drift, spread):
     return True
 
 
+@njit(cache=True, inline="always")
+def _distance(a, b):
+    """The distance between the points ``a`` and ``b`` (3,) [m]."""
+    d0, d1, d2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
+    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+
+
 @njit(cache=True)
 def _slow(rec, i, x, R, incisor_body, distance, interval):
     """Whether the jaw is slow at control instant ``i`` (the state ``x``, its rotation ``R``):
@@ -268,9 +275,9 @@ def _slow(rec, i, x, R, incisor_body, distance, interval):
             track[i, 2] - track[i - 1, 2]
         if d0 * d0 + d1 * d1 + d2 * d2 >= distance * distance:
             return False
-    r, u = np.empty(3), np.empty(3)  # u: the incisor's velocity
-    body_point(R, x.p, x.v, x.w, incisor_body, r, u)
-    return (u @ u) * interval * interval < distance * distance
+    _, _, _, u0, u1, u2, _, _, _ = body_point(R, x.p, x.v, x.w, incisor_body[0],
+                                              incisor_body[1], incisor_body[2])
+    return (u0 * u0 + u1 * u1 + u2 * u2) * interval * interval < distance * distance
 
 
 @njit(cache=True)
@@ -296,16 +303,14 @@ def _run(kernel, x, task, ctl, stop, clock, rec, ws, lw):
         lp.apply_synergy(u, ctl.followers, ctl.leaders, ctl.synergy_gain)
         _record(rec, i, t, x, task, u, A, W, ws)
         c = rec.incisor[i]
-        off = c - task.rest
-        if not (np.all(np.isfinite(c)) and math.sqrt(off @ off) < stop.max_displacement
+        if not (math.isfinite(c[0]) and math.isfinite(c[1]) and math.isfinite(c[2])
+                and _distance(c, task.rest) < stop.max_displacement
                 and rec.penetration[i] < stop.max_penetration):
             return i + 1, DIVERGED, lp_status
-        to_goal = c - task.goal
-        reached = math.sqrt(to_goal @ to_goal) <= stop.reach_tolerance
+        reached = _distance(c, task.goal) <= stop.reach_tolerance
         settled = _settled(rec.incisor, i, stop.window, stop.still_distance, stop.settle_spread)
         if clock.stop_early and i > 0:
-            step = c - rec.incisor[i - 1]
-            if reached and math.sqrt(step @ step) / interval <= stop.still_speed:
+            if reached and _distance(c, rec.incisor[i - 1]) / interval <= stop.still_speed:
                 return i + 1, REACHED, lp_status
             if settled:
                 return i + 1, REACHED if reached else STOPPED, lp_status

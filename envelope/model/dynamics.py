@@ -161,23 +161,10 @@ class Workspace(NamedTuple):
 
 
 @njit(cache=True, inline="always")
-def body_point(R, p, v, w, x_body, r, u):
-    """Fill ``r`` (the body point relative to the centre of mass, skull frame) and ``u`` (its
-    velocity); return its world position's components as a tuple."""
-    for k in range(3):
-        r[k] = R[k, 0] * x_body[0] + R[k, 1] * x_body[1] + R[k, 2] * x_body[2]
-    u[0] = v[0] + w[1] * r[2] - w[2] * r[1]
-    u[1] = v[1] + w[2] * r[0] - w[0] * r[2]
-    u[2] = v[2] + w[0] * r[1] - w[1] * r[0]
-    return p[0] + r[0], p[1] + r[1], p[2] + r[2]
-
-
-@njit(cache=True, inline="always")
-def _point_at(R, p, v, w, X, i):
-    """Row ``i`` of the body-frame points ``X`` (k, 3) [m] on a body at ``R``, ``p`` moving
-    with ``v``, ``w``: its offset r from the centre of mass, its velocity u and its world
-    position, as nine scalars (no arrays made in the hot loop)."""
-    x0, x1, x2 = X[i, 0], X[i, 1], X[i, 2]
+def body_point(R, p, v, w, x0, x1, x2):
+    """The body-frame point (x0, x1, x2) [m] on a body at ``R``, ``p`` moving with ``v``,
+    ``w``: its offset r from the centre of mass, its velocity u and its world position (skull
+    frame), as nine scalars (no arrays made in the hot loop)."""
     r0 = R[0, 0] * x0 + R[0, 1] * x1 + R[0, 2] * x2
     r1 = R[1, 0] * x0 + R[1, 1] * x1 + R[1, 2] * x2
     r2 = R[2, 0] * x0 + R[2, 1] * x1 + R[2, 2] * x2
@@ -185,6 +172,12 @@ def _point_at(R, p, v, w, X, i):
     u1 = v[1] + w[2] * r0 - w[0] * r2
     u2 = v[2] + w[0] * r1 - w[1] * r0
     return r0, r1, r2, u0, u1, u2, p[0] + r0, p[1] + r1, p[2] + r2
+
+
+@njit(cache=True, inline="always")
+def _point_at(R, p, v, w, X, i):
+    """:func:`body_point` of row ``i`` of the body-frame points ``X`` (k, 3) [m]."""
+    return body_point(R, p, v, w, X[i, 0], X[i, 1], X[i, 2])
 
 
 @njit(cache=True, inline="always")
