@@ -81,6 +81,40 @@ def write_json(path: Path, data: dict) -> Path:
     return write_text(path, json.dumps(data, indent=2, default=str) + "\n")
 
 
+#: a line of :func:`json_lines` that is not UTF-8 JSON
+NOT_JSON = object()
+_LINES: dict[str, tuple[bytes, list]] = {}  # the records read last: whole lines, their values
+_KEPT_RECORDS = 4
+
+
+def json_lines(path: Path) -> list[tuple[bytes, object]]:
+    """Every non-blank line of the file at ``path`` (none if it is missing) with its JSON value,
+    :data:`NOT_JSON` for a line that is not UTF-8 JSON; the values are shared: read, never
+    change them. A record read again that still begins with the lines read before (appended
+    to: a run reads its record again every refinement round) has only its new lines parsed."""
+    path = Path(path)
+    data = path.read_bytes() if path.is_file() else b""
+    key = os.path.abspath(path)
+    seen, values = _LINES.pop(key, (b"", []))
+    if not data.startswith(seen):
+        seen, values = b"", []
+    whole = data.rfind(b"\n") + 1  # a torn last line is parsed, not kept
+    values = values + [(line, _json(line)) for line in data[len(seen):whole].split(b"\n")
+                       if line.strip()]
+    _LINES[key] = (data[:whole], values)
+    while len(_LINES) > _KEPT_RECORDS:
+        del _LINES[next(iter(_LINES))]
+    tail = data[whole:]
+    return values + ([(tail, _json(tail))] if tail.strip() else [])
+
+
+def _json(line: bytes) -> object:
+    try:
+        return json.loads(line.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        return NOT_JSON
+
+
 def open_record(path: Path) -> BinaryIO:
     """An append-only record file, opened for reading and appending without following a link
     (created if missing)."""

@@ -15,12 +15,11 @@ are refused too: nothing says this command wrote them (a user's own ``endpoints.
 from __future__ import annotations
 
 import fnmatch
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..files import read_json
+from ..files import json_lines, read_json
 
 #: files every command's folder may hold: its lock, its manifest, the HTML report written into
 #: a finished folder, and leftovers of an interrupted atomic write (``.name.pid.hex.tmp``)
@@ -114,15 +113,8 @@ def _writable(path: Path) -> str | None:
 
 def _record_keys(path: Path) -> set[str]:
     """The run keys the lines of a movement record name (unreadable lines name none)."""
-    keys = set()
-    for line in path.read_bytes().splitlines():
-        try:
-            key = json.loads(line).get("run_key")
-        except (ValueError, AttributeError):
-            continue
-        if isinstance(key, str):
-            keys.add(key)
-    return keys
+    values = (v for _, v in json_lines(path) if isinstance(v, dict))
+    return {k for k in (v.get("run_key") for v in values) if isinstance(k, str)}
 
 
 def check(folder: Path, owner: Owner) -> None:

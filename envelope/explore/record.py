@@ -19,7 +19,7 @@ import numpy as np
 from ..config.parameters import JawConfig
 from ..control.movement import Status
 from ..files import open_record as open_record_file
-from ..files import read_json, write_json
+from ..files import json_lines, read_json, write_json
 from . import manifest, ownership
 from .settings import RunSettings, run_key
 
@@ -82,15 +82,9 @@ def read_record(out: Path, key: str, dirs: np.ndarray) -> Record:
     """The movements of run ``key`` (directions ``dirs``, by id) recorded in ``out``: per
     direction its lines up to the first that gave a stopping point (a failed movement is tried
     again, so its later line counts); a line after that one is a duplicate, ignored."""
-    path = Path(out) / MOVEMENTS_FILE
-    lines = path.read_bytes().split(b"\n") if path.exists() else []
     record = Record([], 0, 0)
     finished = set()
-    for line in filter(bytes.strip, lines):
-        try:
-            obj = json.loads(line.decode("utf-8"))
-        except (UnicodeDecodeError, json.JSONDecodeError):
-            obj = None
+    for _, obj in json_lines(Path(out) / MOVEMENTS_FILE):
         row = _movement(obj, key, dirs)
         if row is None:
             record.skipped += 1

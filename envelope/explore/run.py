@@ -12,6 +12,7 @@ import itertools
 import logging
 import multiprocessing
 import os
+import pickle
 import signal
 import threading
 import time
@@ -79,26 +80,46 @@ def _watch_parent() -> None:
 _WATCHING: list[int] = []
 
 
-def _jaw(raw: dict, path: str) -> JawModel:
-    """The worker process's model for this config (built once per process; the first call
-    also starts watching the parent process)."""
+class Shipped:
+    """A config's raw dict as its jobs carry it to the worker processes: hashed and pickled
+    once by the sender (a job then carries bytes; hashing and unpickling the dict in every job
+    cost about 1.3 ms of a 27 ms movement), unpickled only by a worker that has not yet built
+    that config's model."""
+
+    __slots__ = ("key", "blob")
+
+    def __init__(self, raw: dict):
+        self.key, self.blob = config_hash(raw), pickle.dumps(raw, pickle.HIGHEST_PROTOCOL)
+
+    def __getstate__(self):
+        return self.key, self.blob
+
+    def __setstate__(self, state) -> None:
+        self.key, self.blob = state
+
+
+def worker_model(raw: dict | Shipped, path: str) -> JawModel:
+    """The worker process's model for the config ``raw`` (read from ``path``; built once per
+    process and config; the first call also starts watching the parent process)."""
     _watch_parent()
-    key = config_hash(raw)
+    key = raw.key if isinstance(raw, Shipped) else config_hash(raw)
     if key not in _JAWS:
-        _JAWS[key] = JawModel(parse_config(raw, path))
+        _JAWS[key] = JawModel(parse_config(
+            pickle.loads(raw.blob) if isinstance(raw, Shipped) else raw, path))
     return _JAWS[key]
 
 
-def run_direction(raw: dict, path: str, settings: RunSettings, direction_id: int,
+def run_direction(raw: dict | Shipped, path: str, settings: RunSettings, direction_id: int,
                   direction: tuple[float, float, float]) -> dict:
-    """One envelope movement (top level, picklable): the ``endpoints.csv`` row with what limited
-    it (:mod:`envelope.analysis.determinants`). A failure in
+    """One envelope movement (top level, picklable) of the config ``raw`` (read from ``path``):
+    the ``endpoints.csv`` row with what limited it (:mod:`envelope.analysis.determinants`). A
+    failure in
     the movement is a row with its status and message, never an exception."""
     u = np.asarray(direction, dtype=float)
     row = {"direction_id": direction_id, "direction_x": u[0], "direction_y": u[1],
            "direction_z": u[2]}
     try:
-        jaw = _jaw(raw, path)
+        jaw = worker_model(raw, path)
         m = simulate(jaw, u * settings.goal_distance_mm / 1000.0, settings.duration_s,
                      time_step_s=jaw.config.simulation.envelope_time_step_s)
         row.update(endpoint_row(m, jaw.config.simulation.still_window_s))
@@ -216,11 +237,11 @@ def stop_pool() -> None:
 def start_workers(raw: dict, path: str, workers: int) -> list[Future]:
     """Start the pool of ``workers`` loky processes now, each loading the model of the config
     ``raw`` (from ``path``), while this process goes on with its own preparation."""
-    return submit(_jaw_loaded, [(raw, path)] * workers, workers)
+    return submit(_jaw_loaded, [(Shipped(raw), path)] * workers, workers)
 
 
-def _jaw_loaded(raw: dict, path: str) -> None:
-    _jaw(raw, path)
+def _jaw_loaded(raw: Shipped, path: str) -> None:
+    worker_model(raw, path)
 
 
 def parallel_map(fn: Callable, jobs: list[tuple], workers: int, backend: str,
@@ -277,7 +298,8 @@ def _stream(fn: Callable, jobs: list[tuple], workers: int) -> Iterator:
 
 
 def _parallel_rows(raw, path, settings, todo, workers, backend, scheduler) -> Iterator[dict]:
-    jobs = [(raw, path, settings, int(i), tuple(map(float, d))) for i, d in todo]
+    shipped = Shipped(raw)
+    jobs = [(shipped, path, settings, int(i), tuple(map(float, d))) for i, d in todo]
     return parallel_map(run_direction, jobs, workers, backend, scheduler)
 
 

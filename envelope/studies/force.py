@@ -31,13 +31,12 @@ from ..analysis import bite
 from ..analysis.polytope import iterative_hull
 from ..analysis.statics import (Posture, equilibrium, largest_bite, least_effort,
                                support_function)
-from ..config.loader import parse_config
 from ..config.parameters import JawConfig, config_hash
 from ..control.movement import simulate
 from ..explore import lock, manifest, ownership
 from ..explore.border import BORDER_DIRECTIONS
 from ..explore.record import is_settled
-from ..explore.run import parallel_map
+from ..explore.run import parallel_map, worker_model
 from ..files import make_folder, now, versions, write_bytes, write_json
 from ..frame import FRAME
 from ..model.jaw import JawModel
@@ -165,23 +164,12 @@ def parse_gapes(text: str, flag: str = "--gapes") -> tuple[float, ...]:
     return gapes
 
 
-_JAWS: dict[str, JawModel] = {}
-
-
-def _jaw(raw: dict, path: str) -> JawModel:
-    """The worker process's model for this config (built once per process)."""
-    key = config_hash(raw)
-    if key not in _JAWS:
-        _JAWS[key] = JawModel(parse_config(raw, path))
-    return _JAWS[key]
-
-
 def posture_forces(raw: dict, path: str, postures: list[tuple[dict, tuple]],
                    cases: list[tuple[str, str]], directions: int, polytopes: bool,
                    friction: float) -> list[dict]:
     """The bites at each posture of a batch (top level, picklable): for each ``(label,
     (p, q, hyoid))`` its rows (``label`` columns first), its cone rows and its polytopes."""
-    jaw = _jaw(raw, path)
+    jaw = worker_model(raw, path)
     return [_posture(jaw, label, Posture(*map(np.asarray, pose)), cases, directions,
                      polytopes and label.get("polytope", False), friction)
             for label, pose in postures]

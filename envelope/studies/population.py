@@ -39,7 +39,7 @@ from ..config.parameters import config_hash
 from ..explore import lock, manifest, ownership
 from ..explore.directions import first_directions
 from ..explore.record import MOVEMENTS_FILE, append_movement, is_valid, open_record
-from ..explore.run import parallel_map, run_direction
+from ..explore.run import Shipped, parallel_map, run_direction
 from ..explore.settings import RunSettings, run_key
 from ..files import now, versions, write_json
 from ..files import open_record as open_record_file
@@ -176,7 +176,7 @@ def plan(base: JawConfig, varies: list[Vary], settings: PopulationSettings) -> P
     return Plan(base, tuple(varies), tuple(fs), settings, samples)
 
 
-def run_sample_direction(sample: int, raw: dict, path: str, settings: RunSettings,
+def run_sample_direction(sample: int, raw: Shipped, path: str, settings: RunSettings,
                          direction_id: int, direction: tuple[float, float, float]
                          ) -> tuple[int, dict]:
     """One movement of one sample (top level, picklable): (sample, its record row)."""
@@ -215,7 +215,8 @@ def run_movements(plan_: Plan, out: Path, todo: list[Sample], workers: int, back
         with lock.writing(folder):
             keys[m.index], recorded = open_record(folder, m.config, settings, dirs)
         done += len(recorded)
-        jobs += [(m.index, m.config.raw, m.config.path, settings, i, tuple(map(float, d)))
+        shipped = Shipped(m.config.raw)
+        jobs += [(m.index, shipped, m.config.path, settings, i, tuple(map(float, d)))
                  for i, d in enumerate(dirs) if i not in recorded]
     total, failed = done + len(jobs), 0
     if jobs:  # compiled here first (the notice shows), so the workers load it from the cache
