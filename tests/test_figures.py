@@ -95,9 +95,12 @@ def test_bars_are_in_the_muscles_colours_with_the_legend_beside_them(jaw, openin
     legend = ax.get_legend()
     assert [t.get_text() for t in legend.get_texts()] == [s[0] for s in movement_figures.BAR_STYLES]
     assert legend.get_window_extent().x0 >= ax.get_window_extent().x1  # outside the bars
-    activation = ax.containers[0]
-    for bar, name in zip(activation, opening.muscle_names):
-        assert bar.get_facecolor() == to_rgba(style.muscle_colour(name))
+    activation = ax.collections[0]  # the first kind of bar, one box per muscle
+    assert len(activation.get_paths()) == len(opening.muscle_names)
+    for face, box, name, a in zip(activation.get_facecolor(), activation.get_paths(),
+                                  opening.muscle_names, opening.activation[-1]):
+        assert tuple(face) == to_rgba(style.muscle_colour(name))
+        assert box.vertices[:, 1].max() == pytest.approx(a)  # as tall as the activation
     assert [t.get_text() for t in ax.get_xticklabels()] == [
         style.muscle_words(n) for n in opening.muscle_names]
 

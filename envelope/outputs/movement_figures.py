@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
@@ -107,9 +108,12 @@ def border_bars_figure(m: Trajectory, max_force_n: np.ndarray, title: str,
         styles += (HOLDING_BAR,)
     wdt = 0.8 / len(values)
     for k, ((_, filled, hatch, alpha), v) in enumerate(zip(styles, values)):
-        ax.bar(x + (k - (len(values) - 1) / 2) * wdt, v, wdt,
-               color=colours if filled else "white",
-               edgecolor=colours, hatch=hatch, alpha=alpha, linewidth=0.8)
+        left = x + (k - len(values) / 2) * wdt  # one collection per kind of bar: a bar chart
+        boxes = [((a, 0.0), (a, h), (a + wdt, h), (a + wdt, 0.0)) for a, h in zip(left, v)]
+        ax.add_collection(PolyCollection(  # of 96 patches took half the figure's time
+            boxes, facecolors=colours if filled else "white", edgecolors=colours,
+            hatch=hatch or None, alpha=alpha, linewidths=0.8))
+    ax.set_xlim(-0.6, len(x) - 0.4)
     ax.set_xticks(x, [muscle_words(n) for n in m.muscle_names], rotation=75, ha="right", fontsize=8)
     for tick, colour in zip(ax.get_xticklabels(), colours):
         tick.set_color(colour)
