@@ -8,6 +8,7 @@ ones are tried again); a different key is refused. Only this module knows about 
 
 from __future__ import annotations
 
+import importlib
 import itertools
 import logging
 import multiprocessing
@@ -28,7 +29,7 @@ from ..analysis.determinants import movement_limits
 from ..analysis.statics import movement_holding
 from ..config.loader import duration_problem, parse_config
 from ..config.parameters import JawConfig, config_hash
-from ..control.movement import Status, Trajectory, simulate
+from ..control.movement import Status, Trajectory, prepare, simulate
 from ..files import open_record as open_record_file
 from ..model.jaw import JawModel
 from ..model.rigid import orientation_angles, quat_to_matrix
@@ -234,14 +235,28 @@ def stop_pool() -> None:
         _POOLS.pop().shutdown(wait=True)
 
 
-def start_workers(raw: dict, path: str, workers: int) -> list[Future]:
-    """Start the pool of ``workers`` loky processes now, each loading the model of the config
-    ``raw`` (from ``path``), while this process goes on with its own preparation."""
+def start_workers(workers: int, modules: tuple[str, ...] = ()) -> list[Future]:
+    """Start the pool of ``workers`` loky processes now, each importing the model's and the
+    controller's code (this module) and ``modules``, while this process goes on with its own
+    preparation. Nothing is compiled yet: see :func:`load_model`."""
+    return submit(_imported, [(modules,)] * workers, workers)
+
+
+def load_model(raw: dict, path: str, workers: int) -> list[Future]:
+    """Each of the pool's ``workers`` builds the model of the config ``raw`` (from ``path``)
+    and loads its compiled movement loop (one control instant): called once this process has
+    compiled it or loaded it from numba's cache, which the workers then load (on a cold cache
+    every process would compile it at once)."""
     return submit(_jaw_loaded, [(Shipped(raw), path)] * workers, workers)
 
 
+def _imported(modules: tuple[str, ...]) -> None:
+    for name in modules:
+        importlib.import_module(name)
+
+
 def _jaw_loaded(raw: Shipped, path: str) -> None:
-    worker_model(raw, path)
+    prepare(worker_model(raw, path))
 
 
 def parallel_map(fn: Callable, jobs: list[tuple], workers: int, backend: str,

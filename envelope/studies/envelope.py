@@ -24,7 +24,7 @@ from ..explore.border import border_extents, border_limits_of, border_table, run
 from ..explore.record import MOVEMENTS_FILE, RUN_KEY_FILE, is_settled, is_valid, run_owner
 from ..explore.directions import first_directions
 from ..explore.rounds import hull_rows, points_of, run_rounds, stop_points
-from ..explore.run import results, start_workers, stop_pool, submit
+from ..explore.run import load_model, results, start_workers, stop_pool, submit
 from ..explore.settings import RunError, RunSettings
 from ..files import now, read_json, versions, write_bytes, write_json
 from ..frame import FRAME
@@ -112,16 +112,18 @@ def _build(cfg, settings, out, workers, backend, scheduler, hulls, alpha_mm, pro
            include_unsettled, pooled, figures, uncertainty, owner, started, earlier, record,
            edge) -> dict:
     """:func:`build_result` under the folder's lock. On a pool (``pooled``) its workers start
-    after this process's first border movement (which compiles the model once, or loads it
-    from the cache the workers then load too) and load the model while this process runs the
-    other border movements; they draw the border movements' figures while the envelope's
-    movements run, and the Posselt and gothic-arch figures (which need the hull) while this
-    process writes the tables."""
+    first and import the code while this process runs its first border movement (which
+    compiles the model once, or loads it from the cache), then load the compiled model from
+    the cache while this process runs the other border movements; they draw the border
+    movements' figures while the envelope's movements run, and the Posselt and gothic-arch
+    figures (which need the hull) while this process writes the tables."""
     primary, primary_method = hulls[0][0], hull.HullMethod(hulls[0][1])
     early = figures and pooled
+    if pooled:  # the workers import the code of the movements (and of the figures) meanwhile
+        start_workers(workers, (__name__,) if early else ())
     jaw = JawModel(cfg)
     movements = run_border(jaw, settings.goal_distance_mm, compiled=(
-        lambda: start_workers(cfg.raw, cfg.path, workers)) if pooled else None)
+        lambda: load_model(cfg.raw, cfg.path, workers)) if pooled else None)
     border_points = pd.concat([clinical.movement_points(m, name)
                                for name, m in movements.items()], ignore_index=True)
     btable = border_table(movements, jaw.kernel)

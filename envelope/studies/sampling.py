@@ -33,8 +33,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
-from scipy import stats
-from scipy.stats import qmc
+from scipy.special import ndtri  # the standard normal's quantile (scipy.stats' norm.ppf)
 
 from ..config import overrides
 from ..config.loader import parse_config
@@ -96,8 +95,8 @@ class Distribution:
             return low + (high - low) * u
         if self.kind is Kind.LOGNORMAL:
             sigma = math.sqrt(math.log1p(self.params[0] ** 2))
-            return np.exp(-0.5 * sigma ** 2 + sigma * stats.norm.ppf(u))  # mean 1
-        return (1.0 if self.relative else 0.0) + self.params[0] * stats.norm.ppf(u)
+            return np.exp(-0.5 * sigma ** 2 + sigma * ndtri(u))  # mean 1
+        return (1.0 if self.relative else 0.0) + self.params[0] * ndtri(u)
 
 
 @dataclass(frozen=True)
@@ -298,6 +297,8 @@ def saltelli_base(samples: int, k: int) -> int | None:
 def unit_design(design: Design, samples: int, k: int, seed: int) -> np.ndarray:
     """(samples, k) unit numbers in (0, 1): a scrambled Latin hypercube, or Saltelli's
     blocks A, AB_1 ... AB_k, B of a scrambled Sobol' sequence of dimension 2k."""
+    from scipy.stats import qmc  # scipy.stats takes half a second to import: not for every command
+
     if design is Design.LHS:
         return qmc.LatinHypercube(d=k, rng=np.random.default_rng(seed)).random(samples)
     n = saltelli_base(samples, k)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from scipy import stats
+from scipy.special import ndtri
 
 from .sampling import Design
 
@@ -88,12 +88,14 @@ def rank_correlation(x: np.ndarray, y: np.ndarray,
                      confidence: float = CONFIDENCE) -> tuple[float, float, float, int]:
     """Spearman's rho of ``x`` with ``y`` over the samples where both are finite, its interval
     ends, and the sample count (NaN where rho is undefined: a constant, or n < 4)."""
+    from scipy.stats import spearmanr  # half a second to import: not for every command
+
     ok = np.isfinite(x) & np.isfinite(y)
     n = int(ok.sum())
     if n < 4 or np.ptp(x[ok]) == 0 or np.ptp(y[ok]) == 0:
         return np.nan, np.nan, np.nan, n
-    rho = float(stats.spearmanr(x[ok], y[ok]).statistic)
-    half = stats.norm.ppf(0.5 + confidence / 2) * np.sqrt(1.06 / (n - 3))
+    rho = float(spearmanr(x[ok], y[ok]).statistic)
+    half = ndtri(0.5 + confidence / 2) * np.sqrt(1.06 / (n - 3))
     z = np.arctanh(np.clip(rho, -1 + 1e-12, 1 - 1e-12))
     return rho, float(np.tanh(z - half)), float(np.tanh(z + half)), n
 
