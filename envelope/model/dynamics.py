@@ -35,8 +35,7 @@ from numba import njit
 from .contact import blankevoort_force, penalty_force, surface_gap
 from .muscle import (
     activation_step,
-    active_force_length,
-    active_force_length_slope,
+    active_force_length_and_slope,
     force_velocity,
     force_velocity_slope,
     passive_force_length,
@@ -236,11 +235,11 @@ def _muscle(kernel, i, length, ldot, a):
     lf = (length - tr * lopt) / fibre
     vf = ldot / (fibre * vmax)
     fmax = kernel.muscle_max_force[i]
-    fl = active_force_length(lf, hw)
+    fl, fl_slope = active_force_length_and_slope(lf, hw)
     fv = force_velocity(vf, curv, fecc)
     gain = fmax * fl * fv
     passive = fmax * passive_force_length(length, lopt, lmax, frac)
-    df_dl = fmax * (a * active_force_length_slope(lf, hw) * fv / fibre
+    df_dl = fmax * (a * fl_slope * fv / fibre
                     + passive_force_length_slope(length, lopt, lmax, frac))
     df_dldot = fmax * a * fl * force_velocity_slope(vf, curv, fecc) / (fibre * vmax)
     return a * gain, passive, gain, df_dl, df_dldot

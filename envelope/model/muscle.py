@@ -21,21 +21,27 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def active_force_length(lf: float, half_width: float) -> float:
-    """Raised-cosine active force-length fL [-]: 1 at lf = 1, 0 beyond 1 -/+ half_width."""
+def active_force_length_and_slope(lf: float, half_width: float) -> tuple[float, float]:
+    """Raised-cosine active force-length fL [-] (1 at lf = 1, 0 beyond 1 -/+ half_width) and
+    its slope d fL / d lf [-], from one angle (the compiled code takes sine and cosine in one
+    call: a ninth of the model's evaluation)."""
     x = (lf - 1.0) / half_width
     if x <= -1.0 or x >= 1.0:
-        return 0.0
-    return 0.5 * (1.0 + math.cos(math.pi * x))
+        return 0.0, 0.0
+    return (0.5 * (1.0 + math.cos(math.pi * x)),
+            -0.5 * math.pi / half_width * math.sin(math.pi * x))
+
+
+@njit(cache=True, inline="always")
+def active_force_length(lf: float, half_width: float) -> float:
+    """Raised-cosine active force-length fL [-]: 1 at lf = 1, 0 beyond 1 -/+ half_width."""
+    return active_force_length_and_slope(lf, half_width)[0]
 
 
 @njit(cache=True, inline="always")
 def active_force_length_slope(lf: float, half_width: float) -> float:
     """d fL / d lf [-]."""
-    x = (lf - 1.0) / half_width
-    if x <= -1.0 or x >= 1.0:
-        return 0.0
-    return -0.5 * math.pi / half_width * math.sin(math.pi * x)
+    return active_force_length_and_slope(lf, half_width)[1]
 
 
 @njit(cache=True, inline="always")
