@@ -17,10 +17,9 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e '.[test,cluster,docs]'
 	touch $(STAMP)
 
+# its last line names the STL of the envelope (results/<config name>/envelope.stl)
 envelope: $(STAMP)
 	$(BIN)/envelope run --config $(CONFIG) --directions $(DIRECTIONS) --workers $(WORKERS)
-	@name=$$($(BIN)/python -c "import sys; from envelope.config import load_config; print(load_config(sys.argv[1]).name)" $(CONFIG)); \
-	  echo "STL of the envelope: results/$$name/envelope.stl"
 
 # `make test`: the whole suite (what CI runs, .ci/run); `make test-fast` leaves out the tests
 # marked slow (the interruption of real runs, the border and mobile-hyoid runs through the CLI:
