@@ -114,8 +114,7 @@ def run_direction(raw: dict | Shipped, path: str, settings: RunSettings, directi
                   direction: tuple[float, float, float]) -> dict:
     """One envelope movement (top level, picklable) of the config ``raw`` (read from ``path``):
     the ``endpoints.csv`` row with what limited it (:mod:`envelope.analysis.determinants`). A
-    failure in
-    the movement is a row with its status and message, never an exception."""
+    failure in the movement is a row with its status and message, never an exception."""
     u = np.asarray(direction, dtype=float)
     row = {"direction_id": direction_id, "direction_x": u[0], "direction_y": u[1],
            "direction_z": u[2]}

@@ -24,7 +24,7 @@ from numba import njit
 def active_force_length_and_slope(lf: float, half_width: float) -> tuple[float, float]:
     """Raised-cosine active force-length fL [-] (1 at lf = 1, 0 beyond 1 -/+ half_width) and
     its slope d fL / d lf [-], from one angle (the compiled code takes sine and cosine in one
-    call: a ninth of the model's evaluation)."""
+    call: an eighth of the model's evaluation)."""
     x = (lf - 1.0) / half_width
     if x <= -1.0 or x >= 1.0:
         return 0.0, 0.0

@@ -108,9 +108,10 @@ def border_bars_figure(m: Trajectory, max_force_n: np.ndarray, title: str,
         styles += (HOLDING_BAR,)
     wdt = 0.8 / len(values)
     for k, ((_, filled, hatch, alpha), v) in enumerate(zip(styles, values)):
-        left = x + (k - len(values) / 2) * wdt  # one collection per kind of bar: a bar chart
+        # one collection per kind of bar (96 patches took a quarter of the figure's time)
+        left = x + (k - len(values) / 2) * wdt
         boxes = [((a, 0.0), (a, h), (a + wdt, h), (a + wdt, 0.0)) for a, h in zip(left, v)]
-        ax.add_collection(PolyCollection(  # of 96 patches took half the figure's time
+        ax.add_collection(PolyCollection(
             boxes, facecolors=colours if filled else "white", edgecolors=colours,
             hatch=hatch or None, alpha=alpha, linewidths=0.8))
     ax.set_xlim(-0.6, len(x) - 0.4)
