@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from envelope.model.rigid import quat_integrate
+from envelope.model.rigid import quat_integrate_into
 
 from conftest import OPENERS, excitation
 
@@ -80,12 +80,14 @@ def test_quaternion_update_is_the_exact_exponential(omega):
     q0 = Rotation.from_rotvec([0.2, -0.5, 0.3])
     q = np.roll(q0.as_quat(), 1)  # scipy is (x, y, z, w), ours (w, x, y, z)
     dt = 1e-4
-    one = np.roll(quat_integrate(q, omega, dt), -1)
+    one = q.copy()
+    quat_integrate_into(one, omega, dt)
+    one = np.roll(one, -1)
     expected = (Rotation.from_rotvec(omega * dt) * q0).as_quat()
     # the same rotation (q and -q are one): compare up to sign
     assert min(np.abs(one - expected).max(), np.abs(one + expected).max()) < 1e-15
     for _ in range(10_000):
-        q = quat_integrate(q, omega, dt)
+        quat_integrate_into(q, omega, dt)
     turned = (Rotation.from_rotvec(omega * 10_000 * dt) * q0).as_matrix()
     got = Rotation.from_quat(np.roll(q, -1)).as_matrix()
     np.testing.assert_allclose(got, turned, rtol=0, atol=1e-12)  # 28x the measured 3.6e-14

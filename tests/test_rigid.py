@@ -5,10 +5,22 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from envelope.model.rigid import inverse3, world_inertia
+from envelope.model.rigid import inverse3_into, world_inertia_into
 
 #: both are a few products and sums of O(1) numbers: double rounding, 1e-15 relative
 EXACT = 1e-13
+
+
+def world_inertia(R, body):
+    out = np.empty((3, 3))
+    world_inertia_into(R, body, out)
+    return out
+
+
+def inverse3(M):
+    out = np.empty((3, 3))
+    inverse3_into(M, out)
+    return out
 
 
 def test_world_inertia_is_the_rotated_tensor():

@@ -158,6 +158,17 @@ def lp_work(n, n_elements):
 
 
 @njit(cache=True)
+def _work_for(cols, fixed, W, n_elements):
+    """A fresh :class:`LPWork` holding the problem ``(cols, fixed, W)`` (the cold solves of
+    :func:`choose` and :func:`unilateral_rows`)."""
+    lw = lp_work(cols.shape[1], n_elements)
+    lw.cols[:] = cols
+    lw.fixed[:] = fixed
+    lw.W[:] = W
+    return lw
+
+
+@njit(cache=True)
 def control_problem(kernel, x, incisor_body, goal, ctl, ws):
     """Build the control LP at the state ``x`` (:class:`~envelope.model.dynamics.StateArrays`)
     toward the incisor position ``goal`` [m] from what :func:`~envelope.model.dynamics.
@@ -256,10 +267,7 @@ def unilateral_rows(kernel, ws, cols, fixed, W, kinds, effort):
     Returns fresh ``(c, G, h, upper)``; :func:`fill_rows` writes them into an :class:`LPWork`.
     """
     n = cols.shape[1]
-    lw = lp_work(n, ws.element_g.shape[0])
-    lw.cols[:] = cols
-    lw.fixed[:] = fixed
-    lw.W[:] = W
+    lw = _work_for(cols, fixed, W, ws.element_g.shape[0])
     m, k = fill_rows(kernel, ws, kinds, effort, lw)
     return (lw.c[:n + k].copy(), lw.G[:m, :n + k].copy(), lw.h[:m].copy(),
             lw.upper[:n + k].copy())
@@ -329,33 +337,18 @@ def _dot_column(x, M, j):
 
 
 @njit(cache=True)
-def roll_rows(cols, fixed, limit):
-    """The ``roll_limited`` rows: ``|fixed[3] + cols[3] A| <= limit`` [N m]."""
-    G = np.empty((2, cols.shape[1]))
-    h = np.empty(2)
-    _fill_roll_rows(cols, fixed, limit, G, h)
-    return G, h
-
-
-@njit(cache=True)
-def _fill_roll_rows(cols, fixed, limit, G, h):
-    """:func:`roll_rows` into ``G`` (2, n) and ``h`` (2,)."""
-    for i in range(cols.shape[1]):
-        G[0, i] = cols[3, i]
-        G[1, i] = -cols[3, i]
-    h[0] = limit - fixed[3]
-    h[1] = limit + fixed[3]
-
-
-@njit(cache=True)
 def _fill_roll_problem(limit, lw):
-    """The ``roll_limited`` LP (objective, bounds, :func:`roll_rows`) from the problem in
-    ``lw`` into its arrays, its two rows as the elements 0 and 1. Returns ``(m, k)``: (2, 0)."""
-    cols, W = lw.cols, lw.W
+    """The ``roll_limited`` LP from the problem in ``lw`` into its arrays: the paper's
+    objective, the bounds and the rows ``|fixed[3] + cols[3] A| <= limit`` [N m], as the
+    elements 0 and 1. Returns ``(m, k)``: (2, 0)."""
+    cols, W, fixed, G = lw.cols, lw.W, lw.fixed, lw.G
     for i in range(cols.shape[1]):
         lw.c[i] = _dot_column(W, cols, i)
         lw.upper[i] = 1.0
-    _fill_roll_rows(cols, lw.fixed, limit, lw.G, lw.h)
+        G[0, i] = cols[3, i]
+        G[1, i] = -cols[3, i]
+    lw.h[0] = limit - fixed[3]
+    lw.h[1] = limit + fixed[3]
     lw.row_of[:] = -1
     lw.reaction_of[:] = -1
     for r in range(2):
@@ -384,10 +377,7 @@ def choose(ctl, kernel, cols, fixed, W, ws):
     """The muscle factors A of the LP form ``ctl.lp_form`` (:class:`ControlParams`) at the
     evaluation ``ws`` and the solver status (:data:`envelope.control.simplex.OPTIMAL` or a
     failure code); a cold solve in fresh arrays (:func:`choose_into` in an :class:`LPWork`)."""
-    lw = lp_work(cols.shape[1], ws.element_g.shape[0])
-    lw.cols[:] = cols
-    lw.fixed[:] = fixed
-    lw.W[:] = W
+    lw = _work_for(cols, fixed, W, ws.element_g.shape[0])
     status = choose_into(ctl, kernel, ws, lw)
     return lw.A.copy(), status
 

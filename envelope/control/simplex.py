@@ -144,6 +144,12 @@ def _iterate(tab, m, N, max_iter):
 
 
 @njit(cache=True, inline="always")
+def _max_iterations(N, m):
+    """The pivots a phase may take on ``m`` rows and ``N`` columns before it gives up."""
+    return 50 * (N + m) + 100
+
+
+@njit(cache=True, inline="always")
 def _pivot(T, row, col, m, N):
     """Gauss-Jordan step on ``T[row, col]`` over the first ``m`` rows and ``N`` columns."""
     p = T[row, col]
@@ -232,7 +238,7 @@ def solve_into(c, G, h, u, tab, warm):
     scale_c = 1.0 if scale_c == 0.0 else scale_c
     for j in range(N):
         tab.cost[j] = c[j] / scale_c if j < n else 0.0
-    status = _iterate(tab, m, N, 50 * (N + m) + 100)
+    status = _iterate(tab, m, N, _max_iterations(N, m))
     _primal(tab, n, m)
     return status
 
@@ -288,7 +294,7 @@ def _cold_start(G, h, u, tab):
         return N, OPTIMAL
     for j in range(N):
         tab.cost[j] = -1.0 if j >= n + m else 0.0
-    status = _iterate(tab, m, N, 50 * (N + m) + 100)
+    status = _iterate(tab, m, N, _max_iterations(N, m))
     infeasibility = 0.0
     h_max = 0.0
     for i in range(m):

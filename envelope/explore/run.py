@@ -234,6 +234,18 @@ def stop_pool() -> None:
         _POOLS.pop().shutdown(wait=True)
 
 
+@contextmanager
+def stopped_on_error(pooled: bool) -> Iterator[None]:
+    """With ``pooled``, :func:`stop_pool` when what runs inside raises or is interrupted: no
+    job it submitted runs on for nobody."""
+    try:
+        yield
+    except BaseException:
+        if pooled:
+            stop_pool()
+        raise
+
+
 def start_workers(workers: int, modules: tuple[str, ...] = ()) -> list[Future]:
     """Start the pool of ``workers`` loky processes now, each importing the model's and the
     controller's code (this module) and ``modules``, while this process goes on with its own

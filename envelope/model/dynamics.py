@@ -118,10 +118,10 @@ class StateArrays(NamedTuple):
 class Workspace(NamedTuple):
     """What one evaluation leaves (SI): each body's wrench about its centre of mass with its
     stiffness and damping, the force of every element, each muscle's length, unit wrench on
-    the mandible (and on the hyoid) and active force per unit activation, the gaps of the
-    contacts then the walls (negative = overlap), the generalised direction (n, r x n) of
-    every element's force on the mandible (contacts, walls, ligaments) and each body's
-    rotation matrix; then the step's work arrays. Preallocated, filled in place: the hot
+    the mandible and active force per unit activation, the gaps of the contacts then the
+    walls (negative = overlap), the generalised direction (n, r x n) of every element's force
+    on the mandible (contacts, walls, ligaments) and each body's rotation matrix; then the
+    step's work arrays. Preallocated, filled in place: the hot
     loop makes no arrays."""
 
     F6: np.ndarray  # (6,) mandible wrench [N, N m]
@@ -135,7 +135,6 @@ class Workspace(NamedTuple):
     muscle_passive: np.ndarray
     muscle_length: np.ndarray  # (n,) [m]
     muscle_wrench: np.ndarray  # (n, 6) unit wrench on the mandible about its centre of mass
-    hyoid_wrench: np.ndarray  # (n, 6) unit wrench on the hyoid (zero: not attached to it)
     muscle_gain: np.ndarray  # (n,) active force per unit activation [N]
     contact_force: np.ndarray  # (c,) contacts [N]
     wall_force: np.ndarray  # (w,) fossa walls [N]
@@ -153,7 +152,7 @@ class Workspace(NamedTuple):
         z = np.zeros
         return Workspace(z(6), z((6, 6)), z((6, 6)), z(6), z((6, 6)), z((6, 6)),
                          z(n_muscles), z(n_muscles), z(n_muscles), z(n_muscles),
-                         z((n_muscles, 6)), z((n_muscles, 6)), z(n_muscles), z(n_contacts),
+                         z((n_muscles, 6)), z(n_muscles), z(n_contacts),
                          z(n_walls), z(n_ligaments), z(n_contacts + n_walls),
                          z((n_contacts + n_walls + n_ligaments, 6)), np.eye(3), np.eye(3),
                          z((3, 3)), z((6, 6)), z(6))
@@ -187,10 +186,15 @@ def _unit(e0, e1, e2):
 
 
 @njit(cache=True, inline="always")
+def _direction(r0, r1, r2, n0, n1, n2):
+    """The generalised direction g = (n, r x n) of a unit force n at r, as a tuple."""
+    return (n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0)
+
+
+@njit(cache=True, inline="always")
 def _set_direction(G, row, r0, r1, r2, n0, n1, n2):
-    """Row ``row`` of ``G`` := the generalised direction g = (n, r x n) of a unit force n at
-    r; returns g as a tuple."""
-    g = (n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0)
+    """Row ``row`` of ``G`` := :func:`_direction`; returns it."""
+    g = _direction(r0, r1, r2, n0, n1, n2)
     for k in range(6):
         G[row, k] = g[k]
     return g
@@ -272,13 +276,12 @@ def evaluate(kernel, x, ws):
     (gravity included, gyroscopic term excluded), its stiffness ``K6`` and damping ``D6``, the
     same for the hyoid (``H6``, ``HK6``, ``HD6``: its own muscles, the suprahyoids' pull and,
     when mobile, its tissue), the force of every element [N], each muscle's unit wrench on the
-    mandible ``muscle_wrench`` (n, 6; zero for the hyoid's own muscles) and on the hyoid
-    ``hyoid_wrench`` and active force per unit activation ``muscle_gain`` [N] at its present
-    length and velocity, the gaps of the contacts then the walls [m] (negative = overlap), the
-    generalised direction ``(n, r x n)`` of every element's force on the mandible, loaded or
-    not (``element_g``: contacts, walls, ligaments; n the unit direction of its push or pull,
-    r its point relative to the centre of mass), and both bodies' rotation matrices (which
-    :func:`integrate` steps from)."""
+    mandible ``muscle_wrench`` (n, 6; zero for the hyoid's own muscles) and active force per
+    unit activation ``muscle_gain`` [N] at its present length and velocity, the gaps of the
+    contacts then the walls [m] (negative = overlap), the generalised direction ``(n, r x n)``
+    of every element's force on the mandible, loaded or not (``element_g``: contacts, walls,
+    ligaments; n the unit direction of its push or pull, r its point relative to the centre
+    of mass), and both bodies' rotation matrices (which :func:`integrate` steps from)."""
     p, v, w, a, hyoid = x.p, x.v, x.w, x.a, x.hyoid
     R = ws.rotation
     quat_to_matrix_into(x.q, R)
@@ -287,7 +290,6 @@ def evaluate(kernel, x, ws):
         ws.muscle_passive
     muscle_length, muscle_wrench, muscle_gain = ws.muscle_length, ws.muscle_wrench, \
         ws.muscle_gain
-    hyoid_wrench = ws.hyoid_wrench
     profile_force, wall_force, ligament_force = ws.contact_force, ws.wall_force, \
         ws.ligament_force
     gap_out, element_g = ws.gap, ws.element_g
@@ -317,9 +319,8 @@ def evaluate(kernel, x, ws):
                                        origin[i, 2] - x2)
             ldot = -(e0 * u0 + e1 * u1 + e2 * u2)
             active, passive, gain, df_dl, df_dldot = _muscle(kernel, i, length, ldot, a[i])
-            g = _set_direction(hyoid_wrench, i, r0, r1, r2, e0, e1, e2)
-            _add_force(g, active + passive, -max(df_dl, 0.0), -df_dldot,
-                       H6, HK6, HD6)
+            _add_force(_direction(r0, r1, r2, e0, e1, e2), active + passive,
+                       -max(df_dl, 0.0), -df_dldot, H6, HK6, HD6)
             muscle_wrench[i, :] = 0.0
         else:
             moving = kernel.muscle_from_hyoid[i]  # only ever set for a mobile hyoid
@@ -340,11 +341,8 @@ def evaluate(kernel, x, ws):
             _add_force(g, active + passive, -max(df_dl, 0.0), -df_dldot,
                        F6, K6, D6)
             if moving:  # the same force pulls the hyoid toward the mandible
-                g = _set_direction(hyoid_wrench, i, h0, h1, h2, -e0, -e1, -e2)
-                _add_force(g, active + passive, -max(df_dl, 0.0), -df_dldot,
-                           H6, HK6, HD6)
-            else:
-                hyoid_wrench[i, :] = 0.0
+                _add_force(_direction(h0, h1, h2, -e0, -e1, -e2), active + passive,
+                           -max(df_dl, 0.0), -df_dldot, H6, HK6, HD6)
         muscle_gain[i] = gain
         muscle_force[i] = active + passive
         muscle_active[i] = active

@@ -53,14 +53,6 @@ def world_inertia_into(R: np.ndarray, inertia_body: np.ndarray, out: np.ndarray)
 
 
 @njit(cache=True, inline="always")
-def world_inertia(R: np.ndarray, inertia_body: np.ndarray) -> np.ndarray:
-    """The inertia tensor in the skull frame, ``R I_body R^T``."""
-    out = np.empty((3, 3))
-    world_inertia_into(R, inertia_body, out)
-    return out
-
-
-@njit(cache=True, inline="always")
 def inverse3_into(M: np.ndarray, out: np.ndarray) -> None:
     """Fill the 3x3 ``out`` with the inverse of the invertible 3x3 ``M`` by its adjugate."""
     out[0, 0] = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
@@ -76,14 +68,6 @@ def inverse3_into(M: np.ndarray, out: np.ndarray) -> None:
     for i in range(3):
         for k in range(3):
             out[i, k] /= det
-
-
-@njit(cache=True, inline="always")
-def inverse3(M: np.ndarray) -> np.ndarray:
-    """The inverse of an invertible 3x3 matrix by its adjugate."""
-    out = np.empty((3, 3))
-    inverse3_into(M, out)
-    return out
 
 
 @njit(cache=True)
@@ -103,14 +87,6 @@ def quat_integrate_into(q: np.ndarray, omega: np.ndarray, dt: float) -> None:
     norm = math.sqrt(0.0 + q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     for k in range(4):
         q[k] /= norm
-
-
-@njit(cache=True)
-def quat_integrate(q: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
-    """``q`` advanced as :func:`quat_integrate_into` does, as a new array."""
-    out = q.copy()
-    quat_integrate_into(out, omega, dt)
-    return out
 
 
 @njit(cache=True)

@@ -24,7 +24,7 @@ from ..explore.border import border_extents, border_limits_of, border_table, run
 from ..explore.record import MOVEMENTS_FILE, RUN_KEY_FILE, is_settled, is_valid, run_owner
 from ..explore.directions import first_directions
 from ..explore.rounds import hull_rows, points_of, run_rounds, stop_points
-from ..explore.run import load_model, results, start_workers, stop_pool, submit
+from ..explore.run import load_model, results, start_workers, stopped_on_error, submit
 from ..explore.settings import RunError, RunSettings
 from ..files import now, read_json, versions, write_bytes, write_json
 from ..frame import FRAME
@@ -87,137 +87,128 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
     drawn jaws and the Posselt figure their band. Returns the manifest. Too few usable
     movements for a hull raise :class:`NoHullError` after endpoints.csv, with no manifest. A
     folder that is not this run's (:func:`envelope.explore.ownership.check`) is refused before
-    anything in it changes."""
+    anything in it changes.
+
+    On a pool (loky, several workers) the workers start first and import the code while this
+    process runs its first border movement (which compiles the model once, or loads it from
+    the cache), then load the compiled model from the cache while this process runs the other
+    border movements; they draw the border movements' figures while the envelope's movements
+    run, and the Posselt and gothic-arch figures (which need the hull) while this process
+    writes the tables."""
     started = now()
     hulls = HULLS[hull_choice]
     edge = overbite_and_edge_mm(cfg)
     owner = run_owner(cfg, settings)
     ownership.check(out, owner)
     pooled = backend == "loky" and workers > 1  # else every figure is drawn in this process
-    with lock.writing(out):
+    # the pool stopped on any error before the lock is let go: no figure of this folder is
+    # drawn on after it
+    with lock.writing(out), stopped_on_error(pooled):
         ownership.check(out, owner)  # again, now that no other process can write it
         earlier, record = _earlier(out, owner.key)  # before the manifest goes
         manifest.remove(out)
-        try:
-            return _build(cfg, settings, out, workers, backend, scheduler, hulls, alpha_mm,
-                          progress, include_unsettled, pooled, figures, uncertainty, owner,
-                          started, earlier, record, edge)
-        except BaseException:
-            if pooled:  # no figure of this folder is drawn on after its lock is let go
-                stop_pool()
-            raise
+        primary, primary_method = hulls[0][0], hull.HullMethod(hulls[0][1])
+        early = figures and pooled
+        if pooled:  # the workers import the movements' (and figures') code meanwhile
+            start_workers(workers, (__name__,) if early else ())
+        jaw = JawModel(cfg)
+        movements = run_border(jaw, settings.goal_distance_mm, compiled=(
+            lambda: load_model(cfg.raw, cfg.path, workers)) if pooled else None)
+        border_points = pd.concat([clinical.movement_points(m, name)
+                                   for name, m in movements.items()], ignore_index=True)
+        btable = border_table(movements, jaw.kernel)
+        bjobs = border_figures(btable, movements, jaw, out / "border") if figures else []
+        rendering: list = []  # their figures, spread over the first round's movements
+        spread = _Spread(rendering, [(make, args) for make, args, _ in bjobs] if early else [],
+                         len(first_directions(settings)), workers, progress)
+        force = {**force_measures(jaw, movements["opening"], edge[1]),
+                 **clinical.condylar_measures(movements)}
+        border_row = {"source": "border_movements", **border_extents(btable),
+                      **clinical.measures(border_points, edge[1]), **force,
+                      **border_limits_of(btable)}
+        rows, rounds = run_rounds(cfg, settings, out, workers, backend, scheduler, spread,
+                                  primary_method, alpha_mm, include_unsettled, border_points,
+                                  edge[1])
+        spread.submit_rest()
+        endpoints = pd.DataFrame(rows).drop(columns="path_mm", errors="ignore")
+        files = [out / MOVEMENTS_FILE, out / RUN_KEY_FILE,
+                 *write_csv(out / "endpoints.csv", endpoints)]
+        usable = hull_rows(rows, include_unsettled)
+        points = points_of(usable)
+        counts = movement_counts(rows)
+        stops = pd.concat([stop_points(usable), border_points], ignore_index=True)
+        measures = clinical.measures(stops, edge[1])
+        limits = border_limits(usable)
+        metric_rows, meshes = [], {}
+        for name, method, of_paths in hulls:
+            cloud = _path_points(rows) if of_paths else points
+            try:
+                mesh = hull.envelope_mesh(cloud, hull.HullMethod(method), alpha_mm)
+            except ValueError as exc:  # too few distinct points, or all in one plane
+                raise NoHullError(_no_hull(out, rows, len(cloud), exc)) from None
+            meshes[name] = mesh
+            metric_rows.append({"source": f"envelope_{name}", **hull.metrics(mesh),
+                                **measures, **force, **limits})
+        metric_rows.append(border_row)
+        if uncertainty is not None:
+            metric_rows = [{**row, **uncertainty.columns(row, k == 0, k == len(hulls))}
+                           for k, row in enumerate(metric_rows)]
+        marks = clinical.landmarks(stops, edge)
+        unsettled = points_of([r for r in rows if is_valid(r) and not is_settled(r)])
+        jobs = [(plot_posselt, (points, meshes[primary], out / "posselt",
+                                f"{cfg.label}: {len(points)} stopping points, {primary} hull"
+                                + (f"; band: {uncertainty.samples} jaws over the stated "
+                                   "ranges" if uncertainty else ""),
+                                metric_rows[0], unsettled, marks,
+                                uncertainty.band if uncertainty else None, metric_rows[-1])),
+                (plot_gothic_arch, (clinical.in_contact(stops)[clinical.XYZ].to_numpy(), marks,
+                                    out / "gothic_arch",
+                                    f"{cfg.label}: tooth-contact border (gothic arch)"))
+                ] if figures else []
+        drawing = submit(draw, jobs, workers) if early else []  # while this process writes on
+        for name, mesh in meshes.items():
+            files.append(write_stl(mesh, out / f"envelope_{name}.stl"))
+        write_bytes(out / "envelope.stl", (out / f"envelope_{primary}.stl").read_bytes())
+        _, bfiles = border_files(jaw, out / "border", settings.goal_distance_mm, subfolders=False,
+                                 movements=movements, figures=False, table=btable)
+        if uncertainty is not None:
+            files += uncertainty.files()
+        files += write_csv(out / "metrics.csv", pd.DataFrame(metric_rows))
+        files += write_csv(out / "landmarks.csv", marks)
+        files += write_csv(out / CONVERGENCE_FILE, pd.DataFrame(rounds))
+        write_json(out / "config.json", cfg.raw)
+        if early:
+            list(results(rendering + drawing))  # every figure drawn (or the workers stopped)
+            for (_, _, stem), future in zip(bjobs, rendering):
+                bfiles += write_rendered(stem, future.result())
+            for future in drawing:
+                files += future.result()
+        else:
+            for make, args, stem in bjobs:
+                bfiles += save(make(*args), stem)
+            for job in jobs:
+                files += draw(*job)
+        files += [out / "envelope.stl", out / "config.json", *bfiles]
+        return manifest.write(out, "run", owner.key, {
+            "config": cfg.path, "config_name": cfg.name, "config_label": cfg.label,
+            "config_hash": cfg.hash, "run_key": owner.key, "settings": asdict(settings),
+            "hull": {"methods": [name for name, _, _ in hulls], "primary": primary,
+                     "alpha_mm": alpha_mm,
+                     "alpha_used_mm": meshes[primary].metadata.get("alpha_mm"),
+                     "points": len(points), "include_unsettled": include_unsettled},
+            "frame": FRAME, "length_unit": "mm", "figures": figures,
+            "workers": workers, "backend": backend,
+            **_times(started, earlier, record == _record_size(out), len(rows)),
+            "directions": len(rows),
+            "done": counts["settled"] + counts["not_settled"], **counts,
+            "refinement": {"tolerance_mm": settings.refine_tolerance_mm,
+                           "budget": settings.budget,
+                           "rounds": [{k: r[k] for k in ("round", "directions", "change_mm")}
+                                      for r in rounds]},
+            **({"uncertainty": uncertainty.record(out)} if uncertainty else {}),
+            "versions": versions(),
+        }, files)
 
-
-def _build(cfg, settings, out, workers, backend, scheduler, hulls, alpha_mm, progress,
-           include_unsettled, pooled, figures, uncertainty, owner, started, earlier, record,
-           edge) -> dict:
-    """:func:`build_result` under the folder's lock. On a pool (``pooled``) its workers start
-    first and import the code while this process runs its first border movement (which
-    compiles the model once, or loads it from the cache), then load the compiled model from
-    the cache while this process runs the other border movements; they draw the border
-    movements' figures while the envelope's movements run, and the Posselt and gothic-arch
-    figures (which need the hull) while this process writes the tables."""
-    primary, primary_method = hulls[0][0], hull.HullMethod(hulls[0][1])
-    early = figures and pooled
-    if pooled:  # the workers import the code of the movements (and of the figures) meanwhile
-        start_workers(workers, (__name__,) if early else ())
-    jaw = JawModel(cfg)
-    movements = run_border(jaw, settings.goal_distance_mm, compiled=(
-        lambda: load_model(cfg.raw, cfg.path, workers)) if pooled else None)
-    border_points = pd.concat([clinical.movement_points(m, name)
-                               for name, m in movements.items()], ignore_index=True)
-    btable = border_table(movements, jaw.kernel)
-    bjobs = border_figures(btable, movements, jaw, out / "border") if figures else []
-    rendering: list = []  # their figures, spread over the first round's movements
-    spread = _Spread(rendering, [(make, args) for make, args, _ in bjobs] if early else [],
-                     len(first_directions(settings)), workers, progress)
-    force = {**force_measures(jaw, movements["opening"], edge[1]),
-             **clinical.condylar_measures(movements)}
-    border_row = {"source": "border_movements", **border_extents(btable),
-                  **clinical.measures(border_points, edge[1]), **force,
-                  **border_limits_of(btable)}
-    rows, rounds = run_rounds(cfg, settings, out, workers, backend, scheduler, spread,
-                              primary_method, alpha_mm, include_unsettled, border_points,
-                              edge[1])
-    spread.submit_rest()
-    endpoints = pd.DataFrame(rows).drop(columns="path_mm", errors="ignore")
-    files = [out / MOVEMENTS_FILE, out / RUN_KEY_FILE,
-             *write_csv(out / "endpoints.csv", endpoints)]
-    usable = hull_rows(rows, include_unsettled)
-    points = points_of(usable)
-    counts = movement_counts(rows)
-    stops = pd.concat([stop_points(usable), border_points], ignore_index=True)
-    measures = clinical.measures(stops, edge[1])
-    limits = border_limits(usable)
-    metric_rows, meshes = [], {}
-    for name, method, of_paths in hulls:
-        cloud = _path_points(rows) if of_paths else points
-        try:
-            mesh = hull.envelope_mesh(cloud, hull.HullMethod(method), alpha_mm)
-        except ValueError as exc:  # too few distinct points, or all in one plane
-            raise NoHullError(_no_hull(out, rows, len(cloud), exc)) from None
-        meshes[name] = mesh
-        metric_rows.append({"source": f"envelope_{name}", **hull.metrics(mesh),
-                            **measures, **force, **limits})
-    metric_rows.append(border_row)
-    if uncertainty is not None:
-        metric_rows = [{**row, **uncertainty.columns(row, k == 0, k == len(hulls))}
-                       for k, row in enumerate(metric_rows)]
-    marks = clinical.landmarks(stops, edge)
-    unsettled = points_of([r for r in rows if is_valid(r) and not is_settled(r)])
-    jobs = [(plot_posselt, (points, meshes[primary], out / "posselt",
-                            f"{cfg.label}: {len(points)} stopping points, {primary} hull"
-                            + (f"; band: {uncertainty.samples} jaws over the stated "
-                               "ranges" if uncertainty else ""),
-                            metric_rows[0], unsettled, marks,
-                            uncertainty.band if uncertainty else None, metric_rows[-1])),
-            (plot_gothic_arch, (clinical.in_contact(stops)[clinical.XYZ].to_numpy(), marks,
-                                out / "gothic_arch",
-                                f"{cfg.label}: tooth-contact border (gothic arch)"))
-            ] if figures else []
-    drawing = submit(draw, jobs, workers) if early else []  # while this process writes on
-    for name, mesh in meshes.items():
-        files.append(write_stl(mesh, out / f"envelope_{name}.stl"))
-    write_bytes(out / "envelope.stl", (out / f"envelope_{primary}.stl").read_bytes())
-    _, bfiles = border_files(jaw, out / "border", settings.goal_distance_mm, subfolders=False,
-                             movements=movements, figures=False, table=btable)
-    if uncertainty is not None:
-        files += uncertainty.files()
-    files += write_csv(out / "metrics.csv", pd.DataFrame(metric_rows))
-    files += write_csv(out / "landmarks.csv", marks)
-    files += write_csv(out / CONVERGENCE_FILE, pd.DataFrame(rounds))
-    write_json(out / "config.json", cfg.raw)
-    if early:
-        list(results(rendering + drawing))  # every figure drawn (or the workers stopped)
-        for (_, _, stem), future in zip(bjobs, rendering):
-            bfiles += write_rendered(stem, future.result())
-        for future in drawing:
-            files += future.result()
-    else:
-        for make, args, stem in bjobs:
-            bfiles += save(make(*args), stem)
-        for job in jobs:
-            files += draw(*job)
-    files += [out / "envelope.stl", out / "config.json", *bfiles]
-    return manifest.write(out, "run", owner.key, {
-        "config": cfg.path, "config_name": cfg.name, "config_label": cfg.label,
-        "config_hash": cfg.hash, "run_key": owner.key, "settings": asdict(settings),
-        "hull": {"methods": [name for name, _, _ in hulls], "primary": primary,
-                 "alpha_mm": alpha_mm,
-                 "alpha_used_mm": meshes[primary].metadata.get("alpha_mm"),
-                 "points": len(points), "include_unsettled": include_unsettled},
-        "frame": FRAME, "length_unit": "mm", "figures": figures,
-        "workers": workers, "backend": backend,
-        **_times(started, earlier, record == _record_size(out), len(rows)),
-        "directions": len(rows),
-        "done": counts["settled"] + counts["not_settled"], **counts,
-        "refinement": {"tolerance_mm": settings.refine_tolerance_mm,
-                       "budget": settings.budget,
-                       "rounds": [{k: r[k] for k in ("round", "directions", "change_mm")}
-                                  for r in rounds]},
-        **({"uncertainty": uncertainty.record(out)} if uncertainty else {}),
-        "versions": versions(),
-    }, files)
 
 
 class _Spread:
