@@ -50,8 +50,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from ..compiled import jit
 from ..config.schema import LPForm, Objective
 from ..model.jaw import CONTACT_NAMES, TOOTH_CONTACTS, WALL_NAMES, JawModel
 from ..model.muscle import excitation_for
@@ -142,7 +142,7 @@ class LPWork(NamedTuple):
     was_upper: np.ndarray  # (n,) bool: the muscles at their upper bound then
 
 
-@njit(cache=True)
+@jit
 def lp_work(n, n_elements):
     """An :class:`LPWork` for ``n`` muscles and ``n_elements`` contacts, walls and
     ligaments, with no basis to start from."""
@@ -157,7 +157,7 @@ def lp_work(n, n_elements):
                   np.zeros(E, dtype=np.bool_), np.zeros(n, dtype=np.bool_))
 
 
-@njit(cache=True)
+@jit
 def _work_for(cols, fixed, W, n_elements):
     """A fresh :class:`LPWork` holding the problem ``(cols, fixed, W)`` (the cold solves of
     :func:`choose` and :func:`unilateral_rows`)."""
@@ -168,7 +168,7 @@ def _work_for(cols, fixed, W, n_elements):
     return lw
 
 
-@njit(cache=True)
+@jit
 def control_problem(kernel, x, incisor_body, goal, ctl, ws):
     """Build the control LP at the state ``x`` (:class:`~envelope.model.dynamics.StateArrays`)
     toward the incisor position ``goal`` [m] from what :func:`~envelope.model.dynamics.
@@ -185,7 +185,7 @@ def control_problem(kernel, x, incisor_body, goal, ctl, ws):
     return lw.cols, lw.fixed, lw.W, lw.a_lo, lw.a_hi
 
 
-@njit(cache=True)
+@jit
 def fill_problem(kernel, x, incisor_body, goal, ctl, ws, lw):
     """:func:`control_problem` into ``lw.cols``, ``lw.fixed``, ``lw.W``, ``lw.a_lo`` and
     ``lw.a_hi`` (an :class:`LPWork`)."""
@@ -233,7 +233,7 @@ def fill_problem(kernel, x, incisor_body, goal, ctl, ws, lw):
             W[3 + k] = Ii[k, 0] * m0 + Ii[k, 1] * m1 + Ii[k, 2] * m2
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _inverse_world_inertia(R, inertia_body, M, out):
     """``(R I_body R^T)^-1`` [1/(kg m^2)] into ``out``, returned, with ``M`` (3, 3) as
     scratch."""
@@ -242,7 +242,7 @@ def _inverse_world_inertia(R, inertia_body, M, out):
     return out
 
 
-@njit(cache=True)
+@jit
 def unilateral_rows(kernel, ws, cols, fixed, W, kinds, effort):
     """The ``contact_aware`` LP: objective ``c`` and rows ``G x <= h`` over x = (A, lambda).
 
@@ -273,7 +273,7 @@ def unilateral_rows(kernel, ws, cols, fixed, W, kinds, effort):
             lw.upper[:n + k].copy())
 
 
-@njit(cache=True)
+@jit
 def fill_rows(kernel, ws, kinds, effort, lw):
     """:func:`unilateral_rows` from the problem in ``lw`` (:func:`fill_problem`) into
     ``lw.c[:n + k]``, ``lw.G[:m, :n + k]``, ``lw.h[:m]`` and ``lw.upper[:n + k]``, the
@@ -324,19 +324,19 @@ def fill_rows(kernel, ws, kinds, effort, lw):
     return m, k
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _dot6(x, y):
     return x[0] * y[0] + x[1] * y[1] + x[2] * y[2] + x[3] * y[3] + x[4] * y[4] + x[5] * y[5]
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _dot_column(x, M, j):
     """``x . M[:, j]`` for the 6-row ``M`` (small: no BLAS call)."""
     return (x[0] * M[0, j] + x[1] * M[1, j] + x[2] * M[2, j] + x[3] * M[3, j]
             + x[4] * M[4, j] + x[5] * M[5, j])
 
 
-@njit(cache=True)
+@jit
 def _fill_roll_problem(limit, lw):
     """The ``roll_limited`` LP from the problem in ``lw`` into its arrays: the paper's
     objective, the bounds and the rows ``|fixed[3] + cols[3] A| <= limit`` [N m], as the
@@ -357,7 +357,7 @@ def _fill_roll_problem(limit, lw):
     return 2, 0
 
 
-@njit(cache=True)
+@jit
 def solve_bounds_only(c):
     """Exact optimum of max c.A over 0 <= A <= 1: A_i = 1 where c_i > 0."""
     A = np.empty(c.shape[0])
@@ -365,14 +365,14 @@ def solve_bounds_only(c):
     return A
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _sign_rule(c, A):
     """:func:`solve_bounds_only` into ``A``."""
     for i in range(A.shape[0]):
         A[i] = 1.0 if c[i] > 0.0 else 0.0
 
 
-@njit(cache=True)
+@jit
 def choose(ctl, kernel, cols, fixed, W, ws):
     """The muscle factors A of the LP form ``ctl.lp_form`` (:class:`ControlParams`) at the
     evaluation ``ws`` and the solver status (:data:`envelope.control.simplex.OPTIMAL` or a
@@ -382,7 +382,7 @@ def choose(ctl, kernel, cols, fixed, W, ws):
     return lw.A.copy(), status
 
 
-@njit(cache=True)
+@jit
 def choose_into(ctl, kernel, ws, lw):
     """The muscle factors A into ``lw.A`` from the problem in ``lw`` (:func:`fill_problem`),
     and the solver status. The ``contact_aware`` and ``roll_limited`` forms start the simplex
@@ -416,13 +416,13 @@ def choose_into(ctl, kernel, ws, lw):
     return status
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _first_slack_id(lw, n):
     """The id of the first element's slack, n + E (:class:`LPWork`'s ``basis``)."""
     return n + lw.row_of.shape[0]
 
 
-@njit(cache=True)
+@jit
 def _restore(lw, n, m, k):
     """Translate the last optimal basis (element ids) into the present LP's columns in
     ``lw.tableau.start`` (a row new since then gets its slack) and its muscles' bound states
@@ -460,7 +460,7 @@ def _restore(lw, n, m, k):
     return count == m
 
 
-@njit(cache=True)
+@jit
 def _keep(lw, status, n, m, k):
     """Keep the optimal basis of the solve just done (in element ids) to start the next one
     from, or none where it did not end optimal or kept an artificial variable."""
@@ -487,7 +487,7 @@ def _keep(lw, status, n, m, k):
     lw.size[0] = m
 
 
-@njit(cache=True)
+@jit
 def apply_synergy(u, followers, leaders, gain):
     """Set, in place, the excitation of the hyoid muscles that follow the suprahyoid openers:
     for each side ``s`` the muscles ``followers[s]`` get ``gain`` times the mean excitation of
@@ -505,7 +505,7 @@ def apply_synergy(u, followers, leaders, gain):
                 u[i] = value
 
 
-@njit(cache=True)
+@jit
 def excitations(a, a_lo, a_hi, A, horizon, tau_act, tau_deact, u):
     """Excitations into ``u`` that drive each activation to ``a_lo + A (a_hi - a_lo)`` over
     the horizon [s] (inverse activation dynamics; A = 1 gives 1, A = 0 gives 0)."""

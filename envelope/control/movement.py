@@ -19,8 +19,8 @@ from enum import Enum
 from typing import Iterator, NamedTuple
 
 import numpy as np
-from numba import njit
 
+from ..compiled import jit
 from ..model.dynamics import advance, body_point, evaluate
 from ..model.jaw import CONTACT_NAMES, TOOTH_CONTACTS, WALL_NAMES, JawModel, State
 from ..model.rigid import orientation_angles
@@ -194,7 +194,7 @@ class Samples(NamedTuple):
                       f((size, n_lig)), f(size), f(size))
 
 
-@njit(cache=True)
+@jit
 def _record(rec, i, t, x, task, u, A, W, ws):
     """Store sample ``i`` at time ``t``: the state ``x`` and the evaluation ``ws`` at it, the
     excitations ``u``, the LP's decision ``A`` and objective ``W``."""
@@ -230,7 +230,7 @@ def _record(rec, i, t, x, task, u, A, W, ws):
     rec.tooth_gap[i] = np.min(ws.gap[_TOOTH_FIRST:_TOOTH_END])
 
 
-@njit(cache=True)
+@jit
 def _settled(incisor, k, window, drift, spread):
     """Whether the incisor has settled at sample ``k``: the mean of its last ``window``
     samples lies within ``drift`` of the mean of the ``window`` before, and no sample of the
@@ -256,14 +256,14 @@ def _settled(incisor, k, window, drift, spread):
     return True
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _distance(a, b):
     """The distance between the points ``a`` and ``b`` (3,) [m]."""
     d0, d1, d2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
     return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
-@njit(cache=True)
+@jit
 def _slow(rec, i, x, R, incisor_body, distance, interval):
     """Whether the jaw is slow at control instant ``i`` (the state ``x``, its rotation ``R``):
     the incisor and the hyoid moved less than ``distance`` [m] over the last control interval
@@ -280,7 +280,7 @@ def _slow(rec, i, x, R, incisor_body, distance, interval):
     return (u0 * u0 + u1 * u1 + u2 * u2) * interval * interval < distance * distance
 
 
-@njit(cache=True)
+@jit
 def _run(kernel, x, task, ctl, stop, clock, rec, ws, lw):
     """The whole movement in compiled code from the state ``x`` (at time ``clock.t0``): at each
     control instant evaluate the model, build and solve the LP (in ``lw``, an

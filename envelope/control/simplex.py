@@ -25,7 +25,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+
+from ..compiled import jit
 
 OPTIMAL, INFEASIBLE, UNBOUNDED, ITERATION_LIMIT = 0, 1, 2, 3
 STATUS_MESSAGES = ("optimal", "infeasible", "unbounded", "iteration limit reached")
@@ -60,7 +61,7 @@ class Tableau(NamedTuple):
     stats: np.ndarray  # (3,) int64: PIVOTS, FLIPS and WARM of the last solve
 
 
-@njit(cache=True)
+@jit
 def tableau(rows, cols):
     """A :class:`Tableau` for LPs of at most ``rows`` rows and ``cols`` variables."""
     N = cols + 2 * rows
@@ -71,7 +72,7 @@ def tableau(rows, cols):
                    np.zeros(3, dtype=np.int64))
 
 
-@njit(cache=True)
+@jit
 def _iterate(tab, m, N, max_iter):
     """Maximise ``tab.cost . z`` from the basic feasible solution held by the tableau
     (B^-1 [G I A], m x N), the values of the basic variables and the bound states of the
@@ -143,13 +144,13 @@ def _iterate(tab, m, N, max_iter):
     return ITERATION_LIMIT
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _max_iterations(N, m):
     """The pivots a phase may take on ``m`` rows and ``N`` columns before it gives up."""
     return 50 * (N + m) + 100
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _pivot(T, row, col, m, N):
     """Gauss-Jordan step on ``T[row, col]`` over the first ``m`` rows and ``N`` columns."""
     p = T[row, col]
@@ -163,7 +164,7 @@ def _pivot(T, row, col, m, N):
                     T[i, j] -= f * T[row, j]
 
 
-@njit(cache=True)
+@jit
 def _reduced_costs(tab, m, N):
     """``cost - cost_B B^-1 [G I A]`` for every column of the tableau, into ``tab.reduced``."""
     T, basis, cost, reduced = tab.T, tab.basis, tab.cost, tab.reduced
@@ -176,7 +177,7 @@ def _reduced_costs(tab, m, N):
                 reduced[j] -= cb * T[i, j]
 
 
-@njit(cache=True)
+@jit
 def _entering(reduced, in_basis, at_upper, fixed_zero, bland, N):
     """The entering column and its direction (+1 up from its lower bound, -1 down from its
     upper one), or (-1, 0) when no reduced cost improves by more than the tolerance."""
@@ -195,7 +196,7 @@ def _entering(reduced, in_basis, at_upper, fixed_zero, bland, N):
     return enter, sigma
 
 
-@njit(cache=True)
+@jit
 def solve(c, G, h, u):
     """Maximise ``c . x`` subject to ``G x <= h`` and ``0 <= x <= u``.
 
@@ -210,7 +211,7 @@ def solve(c, G, h, u):
     return tab.x.copy(), status
 
 
-@njit(cache=True)
+@jit
 def solve_into(c, G, h, u, tab, warm):
     """:func:`solve` in the arrays of ``tab`` (a :class:`Tableau` at least (m, n) large):
     returns the status, leaves the solution in ``tab.x[:n]``, the final basis in
@@ -243,7 +244,7 @@ def solve_into(c, G, h, u, tab, warm):
     return status
 
 
-@njit(cache=True)
+@jit
 def _load(G, h, u, tab, signed):
     """Write the unit-scaled rows ``[G I]`` into ``tab`` with the slack basis, and with
     ``signed`` every row whose h_i < 0 negated with an artificial basic variable of its own
@@ -281,7 +282,7 @@ def _load(G, h, u, tab, signed):
     return N, n_art
 
 
-@njit(cache=True)
+@jit
 def _cold_start(G, h, u, tab):
     """The slack basis, every variable at its lower bound, made feasible by a first phase
     where some h_i < 0. Returns the number of columns and :data:`OPTIMAL` or
@@ -309,7 +310,7 @@ def _cold_start(G, h, u, tab):
     return N, OPTIMAL
 
 
-@njit(cache=True)
+@jit
 def _warm_start(c, G, h, u, tab):
     """Set the tableau up at the basis ``tab.start[:m]`` with the nonbasic variables at the
     bounds ``tab.at_upper[:n]`` (basic ones and unbounded ones taken off, and those that
@@ -365,7 +366,7 @@ def _warm_start(c, G, h, u, tab):
     return True
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _idle(c, T, j, m):
     """Whether variable ``j`` has a zero objective coefficient and a zero column."""
     if c[j] != 0.0:
@@ -376,7 +377,7 @@ def _idle(c, T, j, m):
     return True
 
 
-@njit(cache=True)
+@jit
 def _primal(tab, n, m):
     """The first ``n`` variables of the present basic solution, clipped to their bounds, into
     ``tab.x``."""

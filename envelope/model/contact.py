@@ -16,10 +16,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from ..compiled import jit
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def profile_height(u: float, knots: np.ndarray, heights: np.ndarray,
                    slopes: np.ndarray) -> tuple[float, float]:
     """Height h(u) [m] and slope h'(u) [-] of a Hermite profile at anterior travel ``u`` [m]."""
@@ -48,7 +49,7 @@ def profile_height(u: float, knots: np.ndarray, heights: np.ndarray,
     return h, dh
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def penalty_force(gap: float, gap_rate: float, stiffness: float, damping: float) -> float:
     """Compressive-only penalty force magnitude [N] for a signed gap [m] (negative = overlap)
     and its rate [m/s]; zero when apart, never negative (no adhesion)."""
@@ -57,7 +58,7 @@ def penalty_force(gap: float, gap_rate: float, stiffness: float, damping: float)
     return max(0.0, -stiffness * gap - damping * gap_rate)
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def surface_gap(dx: float, dy: float, dz: float, direction: np.ndarray, curvature: float,
                 knots: np.ndarray, heights: np.ndarray,
                 slopes: np.ndarray) -> tuple[float, float, float, float]:
@@ -80,7 +81,7 @@ def surface_gap(dx: float, dy: float, dz: float, direction: np.ndarray, curvatur
     return (h - dz) / norm, hx / norm, hy / norm, -1.0 / norm
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def blankevoort_force(length: float, slack: float, toe_strain: float,
                       stiffness_per_strain: float) -> tuple[float, float]:
     """Ligament tension [N] and its length derivative [N/m] (Blankevoort & Huiskes 1991):

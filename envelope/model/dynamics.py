@@ -30,8 +30,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from ..compiled import jit
 from .contact import blankevoort_force, penalty_force, surface_gap
 from .muscle import (
     activation_step,
@@ -158,7 +158,7 @@ class Workspace(NamedTuple):
                          z((3, 3)), z((6, 6)), z(6))
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def body_point(R, p, v, w, x0, x1, x2):
     """The body-frame point (x0, x1, x2) [m] on a body at ``R``, ``p`` moving with ``v``,
     ``w``: its offset r from the centre of mass, its velocity u and its world position (skull
@@ -172,26 +172,26 @@ def body_point(R, p, v, w, x0, x1, x2):
     return r0, r1, r2, u0, u1, u2, p[0] + r0, p[1] + r1, p[2] + r2
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _point_at(R, p, v, w, X, i):
     """:func:`body_point` of row ``i`` of the body-frame points ``X`` (k, 3) [m]."""
     return body_point(R, p, v, w, X[i, 0], X[i, 1], X[i, 2])
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _unit(e0, e1, e2):
     """The unit vector along (e0, e1, e2) and its length."""
     length = math.sqrt(e0 ** 2 + e1 ** 2 + e2 ** 2)
     return e0 / length, e1 / length, e2 / length, length
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _direction(r0, r1, r2, n0, n1, n2):
     """The generalised direction g = (n, r x n) of a unit force n at r, as a tuple."""
     return (n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0)
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _set_direction(G, row, r0, r1, r2, n0, n1, n2):
     """Row ``row`` of ``G`` := :func:`_direction`; returns it."""
     g = _direction(r0, r1, r2, n0, n1, n2)
@@ -200,7 +200,7 @@ def _set_direction(G, row, r0, r1, r2, n0, n1, n2):
     return g
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _add_force(g, magnitude, dmag_dpos, dmag_dvel, F6, K6, D6):
     """Add a force ``magnitude`` along the generalised direction ``g`` (n, r x n; a tuple) to
     the wrench ``F6``, and its rank-one stiffness/damping g g^T to ``K6``/``D6`` (dmag_* are
@@ -216,7 +216,7 @@ def _add_force(g, magnitude, dmag_dpos, dmag_dvel, F6, K6, D6):
                 D6[i, j] += dmag_dvel * gg
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _symmetrise(M):
     """Copy the upper triangle of the 6x6 ``M`` into its lower triangle."""
     for i in range(6):
@@ -224,7 +224,7 @@ def _symmetrise(M):
             M[i, j] = M[j, i]
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _muscle(kernel, i, length, ldot, a):
     """Hill-type force of muscle ``i`` at ``length`` [m], lengthening speed ``ldot`` [m/s] and
     activation ``a``: (active, passive, active force per unit activation, d force/d length,
@@ -249,7 +249,7 @@ def _muscle(kernel, i, length, ldot, a):
     return a * gain, passive, gain, df_dl, df_dldot
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _hyoid_tissue(kernel, hyoid, H6, HK6, HD6):
     """The passive tissue holding a mobile hyoid: a spring-damper to its rest pose (position
     and rotation vector), whose preload carries the hyoid's weight (gravity and preload
@@ -269,7 +269,7 @@ def _hyoid_tissue(kernel, hyoid, H6, HK6, HD6):
         HD6[3 + k, 3 + k] -= cr
 
 
-@njit(cache=True)
+@jit
 def evaluate(kernel, x, ws):
     """Evaluate every force element at the state ``x`` (:class:`StateArrays`) into ``ws``
     (:class:`Workspace`): the mandible's wrench about its centre of mass ``F6`` [N, N m]
@@ -406,7 +406,7 @@ def evaluate(kernel, x, ws):
     _symmetrise(HD6)
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _solve_spd6(A, b):
     """Solve the symmetric positive definite 6x6 system A x = b by Cholesky, in place: the
     lower triangle of ``A`` becomes the factor, ``b`` the solution."""
@@ -428,7 +428,7 @@ def _solve_spd6(A, b):
         b[i] = s / A[i, i]
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _step_body(mass, inertia_body, p, q, v, w, dt, F6, K6, D6, R, inertia, A, rhs):
     """One linearly implicit step of one rigid body, in place, at its rotation ``R`` (what
     :func:`evaluate` left; ``F6`` is modified; ``inertia`` (3, 3), ``A`` (6, 6) and ``rhs``
@@ -458,7 +458,7 @@ def _step_body(mass, inertia_body, p, q, v, w, dt, F6, K6, D6, R, inertia, A, rh
     quat_integrate_into(q, w, dt)
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def integrate(kernel, x, excitation, dt, ws):
     """Advance the state ``x`` in place by one linearly implicit step of ``dt`` [s] from the
     wrenches, stiffnesses and dampings that :func:`evaluate` left in ``ws`` at this state
@@ -475,7 +475,7 @@ def integrate(kernel, x, excitation, dt, ws):
                     kernel.deactivation_time_constant)
 
 
-@njit(cache=True)
+@jit
 def advance(kernel, x, excitation, dt, n_steps, evaluated, ws):
     """``n_steps`` steps of ``dt`` [s] (:func:`evaluate` then :func:`integrate` each) of the
     state ``x``, the excitations held. With ``evaluated`` the workspace ``ws`` already holds the

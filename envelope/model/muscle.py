@@ -17,10 +17,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from ..compiled import jit
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def active_force_length_and_slope(lf: float, half_width: float) -> tuple[float, float]:
     """Raised-cosine active force-length fL [-] (1 at lf = 1, 0 beyond 1 -/+ half_width) and
     its slope d fL / d lf [-], from one angle (the compiled code takes sine and cosine in one
@@ -32,19 +33,19 @@ def active_force_length_and_slope(lf: float, half_width: float) -> tuple[float, 
             -0.5 * math.pi / half_width * math.sin(math.pi * x))
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def active_force_length(lf: float, half_width: float) -> float:
     """Raised-cosine active force-length fL [-]: 1 at lf = 1, 0 beyond 1 -/+ half_width."""
     return active_force_length_and_slope(lf, half_width)[0]
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def active_force_length_slope(lf: float, half_width: float) -> float:
     """d fL / d lf [-]."""
     return active_force_length_and_slope(lf, half_width)[1]
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def force_velocity(vf: float, curvature: float, eccentric_ratio: float) -> float:
     """Force-velocity fV [-] at normalised fibre velocity vf (lengthening positive).
 
@@ -59,7 +60,7 @@ def force_velocity(vf: float, curvature: float, eccentric_ratio: float) -> float
     return (eccentric_ratio * vf + d) / (vf + d)
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def force_velocity_slope(vf: float, curvature: float, eccentric_ratio: float) -> float:
     """d fV / d vf [-]."""
     if vf <= -1.0:
@@ -71,7 +72,7 @@ def force_velocity_slope(vf: float, curvature: float, eccentric_ratio: float) ->
     return d * (eccentric_ratio - 1.0) / ((vf + d) * (vf + d))
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def passive_force_length(l: float, l_opt: float, l_max: float, fraction: float) -> float:
     """Parallel elastic force fP [-] (Peck 2000): rises linearly from 0 at the optimal length to
     ``fraction`` at ``l_max`` and stays there."""
@@ -83,7 +84,7 @@ def passive_force_length(l: float, l_opt: float, l_max: float, fraction: float) 
     return fraction * x
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def passive_force_length_slope(l: float, l_opt: float, l_max: float, fraction: float) -> float:
     """d fP / d l [1/m]."""
     x = (l - l_opt) / (l_max - l_opt)
@@ -92,7 +93,7 @@ def passive_force_length_slope(l: float, l_opt: float, l_max: float, fraction: f
     return fraction / (l_max - l_opt)
 
 
-@njit(cache=True)
+@jit
 def activation_step(a: np.ndarray, u: np.ndarray, dt: float, tau_act: float,
                     tau_deact: float) -> None:
     """First-order activation dynamics da/dt = (u - a) / tau of every muscle, integrated
@@ -104,7 +105,7 @@ def activation_step(a: np.ndarray, u: np.ndarray, dt: float, tau_act: float,
         a[i] = u[i] + (a[i] - u[i]) * (rise if u[i] > a[i] else fall)
 
 
-@njit(cache=True)
+@jit
 def excitation_for(a_now: float, a_target: float, horizon: float, tau_act: float,
                    tau_deact: float) -> float:
     """Constant excitation that brings activation from ``a_now`` to ``a_target`` in ``horizon``

@@ -11,10 +11,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from ..compiled import jit
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def quat_to_matrix_into(q: np.ndarray, R: np.ndarray) -> None:
     """Fill the 3x3 ``R`` with the rotation matrix of the unit quaternion ``q``."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -29,7 +30,7 @@ def quat_to_matrix_into(q: np.ndarray, R: np.ndarray) -> None:
     R[2, 2] = 1 - 2 * (x * x + y * y)
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion."""
     R = np.empty((3, 3))
@@ -37,7 +38,7 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     return R
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def world_inertia_into(R: np.ndarray, inertia_body: np.ndarray, out: np.ndarray) -> None:
     """Fill the 3x3 ``out`` with the inertia tensor in the skull frame, ``R I_body R^T``,
     written out (for 3x3 matrices a call into BLAS costs more than the arithmetic)."""
@@ -52,7 +53,7 @@ def world_inertia_into(R: np.ndarray, inertia_body: np.ndarray, out: np.ndarray)
             out[i, j] = ri0 * R[j, 0] + ri1 * R[j, 1] + ri2 * R[j, 2]
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def inverse3_into(M: np.ndarray, out: np.ndarray) -> None:
     """Fill the 3x3 ``out`` with the inverse of the invertible 3x3 ``M`` by its adjugate."""
     out[0, 0] = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
@@ -70,7 +71,7 @@ def inverse3_into(M: np.ndarray, out: np.ndarray) -> None:
             out[i, k] /= det
 
 
-@njit(cache=True)
+@jit
 def quat_integrate_into(q: np.ndarray, omega: np.ndarray, dt: float) -> None:
     """Advance ``q`` in place by the skull-frame angular velocity ``omega`` [rad/s] held for
     ``dt`` [s] (exact exponential map), renormalised."""
@@ -89,7 +90,7 @@ def quat_integrate_into(q: np.ndarray, omega: np.ndarray, dt: float) -> None:
         q[k] /= norm
 
 
-@njit(cache=True)
+@jit
 def orientation_angles(R: np.ndarray) -> tuple[float, float, float]:
     """(azimuth, elevation, roll) [rad] of ``R = Rz(az) Ry(el) Rx(roll)``."""
     el = math.asin(max(-1.0, min(1.0, -R[2, 0])))
