@@ -92,8 +92,11 @@ def render(fig: Figure) -> tuple[bytes, bytes]:
         text.set_parse_math(False)
     png, svg = io.BytesIO(), io.BytesIO()
     fig.savefig(png, format="png", dpi=150)
-    fig.set_layout_engine("none")  # laid out for the PNG (in inches: the same at any dpi)
-    with rc_context({"svg.fonttype": "none"}):
+    # laid out for the PNG (in inches: the same at any dpi); no layout engine at all, not even
+    # matplotlib's placeholder for "none", which makes savefig draw the figure twice
+    with rc_context({"svg.fonttype": "none", "figure.autolayout": False,
+                     "figure.constrained_layout.use": False}):
+        fig.set_layout_engine(None)
         fig.savefig(svg, format="svg")
     return png.getvalue(), svg.getvalue()
 
