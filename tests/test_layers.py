@@ -14,11 +14,11 @@ from conftest import ROOT
 
 PACKAGE = ROOT / "envelope"
 #: the stages bottom up; a module may import its own stage and the ones before it
-STAGES = ("frame", "files", "config", "model", "control", "analysis", "explore", "outputs",
-          "studies", "api", "progress", "cli", "__init__")
-RANK = {"frame": 0, "files": 0, "config": 1, "model": 2, "control": 3, "analysis": 4,
-        "explore": 5, "outputs": 6, "studies": 7, "api": 8, "progress": 9, "cli": 9,
-        "__init__": 10}
+STAGES = ("frame", "files", "compiled", "config", "model", "control", "analysis", "explore",
+          "outputs", "studies", "api", "progress", "cli", "__init__")
+RANK = {"frame": 0, "files": 0, "compiled": 0, "config": 1, "model": 2, "control": 3,
+        "analysis": 4, "explore": 5, "outputs": 6, "studies": 7, "api": 8, "progress": 9,
+        "cli": 9, "__init__": 10}
 
 
 def _module(path: Path) -> list[str]:
