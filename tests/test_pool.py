@@ -62,7 +62,8 @@ def test_a_consumer_that_stops_early_stops_the_pool():
 @pytest.mark.parametrize("module, absent", [
     ("envelope", ("envelope.api", "matplotlib", "pandas", "trimesh", "scipy")),
     ("envelope.explore.run", ("envelope.api", "envelope.studies", "matplotlib", "trimesh")),
-    ("envelope.cli", ("scipy.stats",)),  # half a second: only the commands that draw samples
+    # half a second each: only the commands that draw samples, or draw figures in this process
+    ("envelope.cli", ("scipy.stats", "matplotlib")),
 ])
 def test_imports_stay_light(module, absent):
     code = f"import sys, {module}; print([m for m in {absent!r} if m in sys.modules])"

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 
 from ..analysis import bite
 from ..config import overrides
@@ -26,6 +26,9 @@ from ..studies.envelope import overbite_and_edge_mm
 from ..studies.sweep import Axis, SweepError, derived_configs
 from .checks import DISTANCE, InputError, as_config, check_duration, check_goal, writable_folder
 from .force import FRICTION, GAPE, BiteForce, bite_at, check_bite, check_direction
+
+if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 
 class Movement:

@@ -8,6 +8,7 @@ ones are tried again); a different key is refused. Only this module knows about 
 
 from __future__ import annotations
 
+import functools
 import importlib
 import itertools
 import logging
@@ -185,12 +186,21 @@ def _sigint_blocked() -> Iterator[None]:
 def _pool(workers: int):
     """The loky executor of ``workers`` processes, started on first use and kept for the next
     jobs (their imports and compiled model stay loaded)."""
-    from joblib.externals.loky import cpu_count, get_reusable_executor
+    from joblib.externals.loky import get_reusable_executor
 
-    threads = str(max(cpu_count() // workers, 1))
+    threads = str(max(_cores() // workers, 1))
     env = {var: os.environ.get(var, threads) for var in THREAD_VARIABLES}
     _POOLS[:] = [get_reusable_executor(max_workers=workers, timeout=IDLE_WORKER_S, env=env)]
     return _POOLS[0]
+
+
+@functools.cache
+def _cores() -> int:
+    """loky's count of the cores this process may use, read once: it reads the cgroup files
+    at every call (0.1-0.7 ms, and :func:`submit` runs at every movement)."""
+    from joblib.externals.loky import cpu_count
+
+    return cpu_count()
 
 
 _POOLS: list = []  # the executor :func:`_pool` last returned

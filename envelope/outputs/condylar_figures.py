@@ -6,12 +6,15 @@ read over drawn on each path. PNG and SVG; matplotlib's object API."""
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from ..analysis import clinical
 from ..control.movement import Trajectory
+
+if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 SIDE_COLOURS = {"left": "C1", "right": "C2"}
 
@@ -35,6 +38,8 @@ def condylar_figure(movements: dict[str, Trajectory], title: str) -> Figure:
     """Left: the condyles' paths in protrusion, sagittal view (x anterior, z superior);
     right: in laterotrusion to either side, from above (x anterior, y left); the measured
     angles (:data:`envelope.analysis.clinical.CONDYLAR_MEASURES`) in the legends."""
+    from matplotlib.figure import Figure
+
     values = clinical.condylar_measures(movements)
     fig = Figure(figsize=(11, 4.6), layout="constrained")
     sagittal, above = fig.subplots(1, 2)

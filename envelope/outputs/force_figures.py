@@ -5,16 +5,16 @@ by the largest incisal force. PNG and SVG through :func:`envelope.outputs.style.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
-from matplotlib import colormaps
-from matplotlib.colors import Normalize
-from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 from scipy.spatial import ConvexHull, QhullError
 
 from .style import save
+
+if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 #: line style of each side of a bite
 SIDE_LINES = {"midline": ("-", "k"), "left": ("-", "C0"), "right": ("--", "C3"),
@@ -28,6 +28,8 @@ PROJECTIONS = (("sagittal", 0, 2, "x anterior", "z superior"),
 def force_gape_figure(table: pd.DataFrame, title: str) -> Figure:
     """The largest bite force along the occlusal normal [N] against incisal gape [mm], one
     panel per tooth, one line per side."""
+    from matplotlib.figure import Figure
+
     teeth = list(dict.fromkeys(table["tooth"])) if len(table) else []
     fig = Figure(figsize=(3.4 * max(len(teeth), 1) + 1.6, 3.8), layout="constrained")
     axes = fig.subplots(1, max(len(teeth), 1), sharey=True, squeeze=False)[0]
@@ -68,6 +70,11 @@ def _outline(points: np.ndarray) -> np.ndarray:
 def polytopes_figure(polytopes: list[dict], title: str) -> Figure:
     """Force polytopes [N] in the three projections: one row per tooth, one outline per side
     (line style) and gape (colour)."""
+    from matplotlib import colormaps
+    from matplotlib.colors import Normalize
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
     teeth = list(dict.fromkeys(p["tooth"] for p in polytopes))
     gapes = [p["gape_mm"] for p in polytopes]
     norm = Normalize(min(gapes), max(max(gapes), min(gapes) + 1e-9))
@@ -113,6 +120,10 @@ def envelope_force_figure(stops: pd.DataFrame, title: str) -> Figure:
     """The stopping points of an envelope [mm] in three projections, coloured by the largest
     bite force along the occlusal normal of the first bite in the table (the incisor when
     computed) [N]."""
+    from matplotlib import colormaps
+    from matplotlib.colors import Normalize
+    from matplotlib.figure import Figure
+
     first = stops[["tooth", "side"]].iloc[0]
     rows = stops[(stops["tooth"] == first["tooth"]) & (stops["side"] == first["side"])]
     xyz = rows[["incisor_x_mm", "incisor_y_mm", "incisor_z_mm"]].to_numpy(float)

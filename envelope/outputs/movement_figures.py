@@ -9,15 +9,16 @@ write theirs (the border bars are written with the border movements' other figur
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.collections import PolyCollection
-from matplotlib.figure import Figure
-from matplotlib.patches import Patch
 
 from ..control.movement import Trajectory
 from .style import (OTHER_PANEL, PANELS, SIDE_STYLES, muscle_colour, muscle_words, panel_of, save,
                     split_name)
+
+if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 VIEWS = (("lateral", 0, 2, "x anterior [mm]", "z superior [mm]"),
          ("frontal", 1, 2, "y left [mm]", "z superior [mm]"),
@@ -26,6 +27,8 @@ VIEWS = (("lateral", 0, 2, "x anterior [mm]", "z superior [mm]"),
 
 def paths_figure(m: Trajectory) -> Figure:
     """Incisor and condyle paths (displacement from the intercuspal position) in lateral, frontal, superior view."""
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(12, 4), layout="constrained")
     series = [("incisor", (m.incisor - m.rest_incisor) * 1000, "C0"),
               ("condyle left", (m.condyles[:, 0] - m.rest_condyles[0]) * 1000, "C1"),
@@ -56,6 +59,8 @@ def plot_paths(m: Trajectory, stem: Path) -> list[Path]:
 def activations_figure(m: Trajectory) -> Figure:
     """Activation against time of every muscle, one panel per muscle group (:data:`PANELS`,
     those the jaw has), left solid and right dashed, each line named in words in its panel's legend."""
+    from matplotlib.figure import Figure
+
     panels: dict[str, list[int]] = {}
     for j, name in enumerate(m.muscle_names):
         panels.setdefault(panel_of(name), []).append(j)
@@ -96,6 +101,10 @@ def border_bars_figure(m: Trajectory, max_force_n: np.ndarray, title: str,
     the movement, in the muscle's colour, and beside them (``holding``) the activations of
     the least effort that holds the end posture statically; the legend (the kinds of bar)
     beside the axes."""
+    from matplotlib.collections import PolyCollection
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Patch
+
     fig = Figure(figsize=(11, 4.8), layout="constrained")
     ax = fig.add_subplot()
     x = np.arange(len(m.muscle_names))

@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import trimesh
-from matplotlib.figure import Figure
 
 from ..analysis.hull import projection_outline
 from .projection_figures import finish_projections, projection_panels
@@ -20,6 +19,8 @@ PERCENTILE_STYLES = {5: ("tab:blue", ":"), 50: ("k", "-"), 95: ("tab:red", "--")
 
 
 def _panels(n: int, width: float, height: float):
+    from matplotlib.figure import Figure
+
     rows = -(-n // COLUMNS)
     fig = Figure(figsize=(width * COLUMNS, height * rows + 0.9), layout="constrained")
     axes = fig.subplots(rows, COLUMNS, squeeze=False).ravel()

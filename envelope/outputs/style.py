@@ -7,13 +7,13 @@ from __future__ import annotations
 import io
 import zlib
 from pathlib import Path
-
-from matplotlib import rc_context
-from matplotlib.figure import Figure
-from matplotlib.text import Text
+from typing import TYPE_CHECKING
 
 from ..config.schema import MUSCLE_GROUPS
 from ..files import write_bytes
+
+if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn (0.6 s a process)
+    from matplotlib.figure import Figure
 
 
 #: panel of the activation figure -> its muscles (names without a side): the config's muscle
@@ -88,6 +88,9 @@ def render(fig: Figure) -> tuple[bytes, bytes]:
     """``fig`` as PNG (150 dpi) and SVG bytes, the SVG's text kept as text (editable in a
     vector editor, and a fraction of the size and time of text as glyph outlines). Every text
     is drawn as written: names and labels from a config (``jaw $^$``) are not math markup."""
+    from matplotlib import rc_context
+    from matplotlib.text import Text
+
     for text in fig.findobj(Text):
         text.set_parse_math(False)
     png, svg = io.BytesIO(), io.BytesIO()

@@ -7,7 +7,6 @@ import textwrap
 from pathlib import Path
 
 import pandas as pd
-from matplotlib.figure import Figure
 
 from .style import metric_label, metric_words, save
 
@@ -23,6 +22,8 @@ def plot_sweep(table: pd.DataFrame, params: list[str], metrics: list[str],
     """Each metric against the first parameter; one line per combination of the others.
     ``words``: each parameter column in words with its unit (its axis label and legend
     entries; default the column's name)."""
+    from matplotlib.figure import Figure
+
     words = {p: (words or {}).get(p) or (f"{p} [factor]" if p.startswith("scale:") else p)
              for p in params}
     x, others = params[0], params[1:]

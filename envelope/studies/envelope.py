@@ -51,6 +51,11 @@ CONVERGENCE_FILE = "convergence.csv"
 #: sweeps and populations keep each config's envelope in ``runs/<first 12 hex of its hash>``
 RUNS = "runs"
 HASH_DIGITS = 12
+#: what the workers of a run that draws import while this process runs the border movements
+#: (besides this module): matplotlib and the backends of the PNG and the SVG, which the
+#: figure modules import only where a figure is drawn
+DRAWING = ("matplotlib.figure", "matplotlib.backends.backend_agg",
+           "matplotlib.backends.backend_svg")
 
 
 def run_subfolder(cfg: JawConfig) -> str:
@@ -110,7 +115,7 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
         primary, primary_method = hulls[0][0], hull.HullMethod(hulls[0][1])
         early = figures and pooled
         if pooled:  # the workers import the movements' (and figures') code meanwhile
-            start_workers(workers, (__name__,) if early else ())
+            start_workers(workers, (__name__, *DRAWING) if early else ())
         jaw = JawModel(cfg)
         movements = run_border(jaw, settings.goal_distance_mm, compiled=(
             lambda: load_model(cfg.raw, cfg.path, workers)) if pooled else None)
