@@ -33,7 +33,8 @@ def test_every_kernel_is_cached_with_numpys_error_model():
     kernels = _kernels()
     assert len(kernels) >= 60  # 70 when written: the scan finds them
     wrong = [name for name, d in kernels.items()
-             if d.targetoptions.get("error_model") != "numpy" or isinstance(d._cache, NullCache)]
+             if d.targetoptions.get("error_model") != "numpy"
+             or isinstance(d._cache, NullCache)]  # noqa: SLF001 (where numba keeps it)
     assert wrong == []
 
 

@@ -10,7 +10,7 @@ import pytest
 from envelope.model import muscle
 from envelope.model.muscle import (
     active_force_length,
-    active_force_length_slope,
+    active_force_length_and_slope,
     excitation_for,
     force_velocity,
     force_velocity_slope,
@@ -52,7 +52,7 @@ def test_active_force_length_slope_matches_finite_difference(lf):
     h = 1e-6
     fd = (active_force_length(lf + h, HW) - active_force_length(lf - h, HW)) / (2 * h)
     # central difference error ~ h^2 f''' / 6 <= 1e-12 * pi^3/hw^3; rounding ~ 1e-16/h = 1e-10
-    assert active_force_length_slope(lf, HW) == pytest.approx(fd, abs=1e-8)
+    assert active_force_length_and_slope(lf, HW)[1] == pytest.approx(fd, abs=1e-8)
 
 
 def test_force_velocity_values():

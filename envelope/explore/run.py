@@ -225,12 +225,9 @@ def results(futures: list[Future]) -> Iterator:
     """The results of :func:`submit`'s futures as each finishes (in no set order). When
     anything stops the collecting (Ctrl-C, a failed job, the consumer closing the generator),
     the pool is stopped with it (:func:`stop_pool`): no job runs on for nobody."""
-    try:
+    with stopped_on_error(True):
         for future in as_completed(futures):
             yield future.result()
-    except BaseException:
-        stop_pool()
-        raise
 
 
 def stop_pool() -> None:
@@ -246,8 +243,9 @@ def stop_pool() -> None:
 
 @contextmanager
 def stopped_on_error(pooled: bool) -> Iterator[None]:
-    """With ``pooled``, :func:`stop_pool` when what runs inside raises or is interrupted: no
-    job it submitted runs on for nobody."""
+    """With ``pooled``, :func:`stop_pool` when what runs inside raises or is interrupted (in
+    a generator also when its consumer closes it early): no job it submitted runs on for
+    nobody."""
     try:
         yield
     except BaseException:
@@ -319,7 +317,7 @@ def _stream(fn: Callable, jobs: list[tuple], workers: int) -> Iterator:
     (a figure) waits behind these few only. Stopped as :func:`results` is."""
     todo = iter(jobs)
     running: set[Future] = set()
-    try:
+    with stopped_on_error(True):
         while True:
             running.update(submit(fn, list(itertools.islice(todo, 2 * workers - len(running))),
                                   workers))
@@ -328,9 +326,6 @@ def _stream(fn: Callable, jobs: list[tuple], workers: int) -> Iterator:
             done, running = wait(running, return_when=FIRST_COMPLETED)
             for future in done:
                 yield future.result()
-    except BaseException:
-        stop_pool()
-        raise
 
 
 def _parallel_rows(raw, path, settings, todo, workers, backend, scheduler) -> Iterator[dict]:

@@ -121,8 +121,7 @@ class Workspace(NamedTuple):
     the mandible and active force per unit activation, the gaps of the contacts then the
     walls (negative = overlap), the generalised direction (n, r x n) of every element's force
     on the mandible (contacts, walls, ligaments) and each body's rotation matrix; then the
-    step's work arrays. Preallocated, filled in place: the hot
-    loop makes no arrays."""
+    step's work arrays. Preallocated, filled in place: the hot loop makes no arrays."""
 
     F6: np.ndarray  # (6,) mandible wrench [N, N m]
     K6: np.ndarray  # (6, 6) its stiffness

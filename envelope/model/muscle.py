@@ -40,12 +40,6 @@ def active_force_length(lf: float, half_width: float) -> float:
 
 
 @jit(inline="always")
-def active_force_length_slope(lf: float, half_width: float) -> float:
-    """d fL / d lf [-]."""
-    return active_force_length_and_slope(lf, half_width)[1]
-
-
-@jit(inline="always")
 def force_velocity(vf: float, curvature: float, eccentric_ratio: float) -> float:
     """Force-velocity fV [-] at normalised fibre velocity vf (lengthening positive).
 
