@@ -204,7 +204,7 @@ def cmd_run(args) -> None:
     try:
         env = run_envelope(cfg, out=out, workers=args.workers, hull=args.hull,
                            alpha_mm=args.alpha, backend=args.backend, scheduler=args.scheduler,
-                           include_unsettled=args.include_unsettled,
+                           include_unsettled=args.include_unsettled, figures=args.figures,
                            progress=lambda *n: bars.update("", *n),
                            uncertainty=args.uncertainty,
                            uncertainty_progress=lambda stage, *n: bars.update(
@@ -244,7 +244,7 @@ def cmd_sweep(args) -> None:
         table = run_sweep(args.config, [(f"{'scale' if a.scale else 'set'}:{a.path}", a.values)
                                         for a in axes],
                           out=writable_folder(args.out, "--out"), workers=args.workers,
-                          progress=bars.update, **_settings(args))
+                          figures=args.figures, progress=bars.update, **_settings(args))
     finally:
         bars.close()
     print(f"{len(table)} runs ({(table['run_status'] == 'reused').sum()} reused); table in "
@@ -452,6 +452,9 @@ def parser() -> argparse.ArgumentParser:
                         "sample")
     r.add_argument("--include-unsettled", action="store_true",
                    help="let movements still moving at the end into the hull")
+    r.add_argument("--no-figures", dest="figures", action="store_false",
+                   help="draw no figures (the same tables, meshes and report; figures are "
+                        "most of a small run's time)")
     r.add_argument("--alpha", type=_bounded(ALPHA), default=DEFAULT_ALPHA_MM,
                    help="alpha-shape radius in mm")
     r.add_argument("--uncertainty", type=_bounded(UNCERTAINTY), default=0, metavar="N",
@@ -477,6 +480,9 @@ def parser() -> argparse.ArgumentParser:
                    metavar="KEY=F1,F2", help="multiply a config value, repeatable")
     _envelope_options(w)
     w.add_argument("--out", required=True, help="output folder")
+    w.add_argument("--no-figures", dest="figures", action="store_false",
+                   help="the runs draw no figures (the sweep's figure and comparison are "
+                        "drawn)")
     w.set_defaults(func=cmd_sweep)
     n = sub.add_parser("population", help="the envelope of a population of jaws: parameters "
                                           "spread by distributions, percentile hulls, "

@@ -7,6 +7,9 @@ and the CI rule that the only checks of a path may not skip (tests/ci_rules.py).
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 # One BLAS thread per test process (and for the runs it starts, which inherit the environment),
@@ -161,6 +164,29 @@ def small_envelope(tmp_path_factory):
 
 
 # -- pytest-xdist (`make test`: -n 2 --dist loadgroup) ---------------------------------------
+
+def pytest_configure(config):
+    """With test processes (xdist's ``-n``), before they start: fill numba's cache once, the
+    movement loop and the functions called from Python compiled at once in two processes
+    (tests/warm_cache.py; about two minutes on a fresh clone, a few seconds once cached).
+    Without it every test process, and every run a test starts before the cache is filled,
+    compiled the same model for itself (on a fresh clone, as CI has: several times over on
+    both cores, and the control LP's entry points in both test processes at once)."""
+    if os.environ.get("PYTEST_XDIST_WORKER") or not config.getoption("numprocesses", None):
+        return
+    started = time.monotonic()
+    script = Path(__file__).with_name("warm_cache.py")
+    procs = [subprocess.Popen([sys.executable, str(script), part], cwd=ROOT,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+             for part in ("loop", "python")]
+    for proc, out in [(p, p.communicate()[0]) for p in procs]:
+        if proc.returncode:  # the tests that need that part fail on their own; this says why
+            sys.stderr.write(f"tests/warm_cache.py {proc.args[-1]} failed:\n{out[-3000:]}\n")
+    took = time.monotonic() - started
+    if took > 20.0:
+        sys.stderr.write(f"compiled the model into numba's cache in {took:.0f} s (once: the "
+                         "test processes load it)\n")
+
 
 _SHARED_SCOPES = ("module", "class", "package")
 #: the tests (or the first test of a group, whose setup runs its module's fixture) that took

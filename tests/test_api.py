@@ -202,10 +202,34 @@ def test_binary_stl_headers_name_units_and_frame(small_envelope):
         assert (small_envelope.folder / name).read_bytes()[:80] == STL_HEADER
 
 
+def _figure(name: str) -> bool:
+    return name.endswith((".png", ".svg"))
+
+
+def test_a_run_with_no_figures_writes_every_other_file_byte_for_byte(small_envelope, tmp_path,
+                                                                      capsys):
+    bare = tmp_path / "bare"
+    assert cli.main(["run", "--config", str(KOOLSTRA_TOML), "--directions", "12", "--duration",
+                     "0.2", "--workers", "1", "--midline-directions", "0",
+                     "--refine-tolerance-mm", "0", "--no-figures", "--out", str(bare)]) == 0
+    assert "volume" in capsys.readouterr().out
+    drawn, info = small_envelope.manifest, manifest.read(bare)
+    assert drawn["figures"] is True and info["figures"] is False
+    assert not [p for p in bare.rglob("*") if _figure(p.name)]
+    assert sum(map(_figure, drawn["files"])) >= 9  # Posselt, gothic arch, the border's seven
+    # the movements, tables and meshes do not depend on the figures: the same bytes
+    assert info["files"] == {name: f for name, f in drawn["files"].items() if not _figure(name)}
+    # asked for, the figures are drawn from the recorded movements, none computed again
+    again = ev.run_envelope(KOOLSTRA_TOML, directions=12, duration_s=0.2, workers=1, out=bare,
+                            midline_directions=0, refine_tolerance_mm=0)
+    assert again.manifest["files"].keys() == drawn["files"].keys()
+    assert again.manifest["reused"]["movements"] == 12
+
+
 def test_a_rerun_that_reuses_every_movement_keeps_the_times_of_the_computation(tmp_path):
     folder = tmp_path / "env"
     run = dict(directions=8, duration_s=0.2, workers=1, out=folder, midline_directions=0,
-               refine_tolerance_mm=0)
+               refine_tolerance_mm=0, figures=False)
     computed = ev.run_envelope(KOOLSTRA_TOML, **run).manifest
     assert "reused" not in computed
     reused = ev.run_envelope(KOOLSTRA_TOML, **run).manifest

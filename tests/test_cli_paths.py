@@ -257,9 +257,11 @@ def test_border_writes_the_table_and_every_movement(tmp_path, capsys, border_mov
 @pytest.mark.slow
 def test_run_of_the_mobile_hyoid(tmp_path, capsys):
     out = tmp_path / "mobile"
+    # no figures: the hyoid's movement is in the tables (a mobile hyoid's run is drawn by
+    # docs/examples, whose default jaw has one)
     stdout = _ok(["run", "--config", MOBILE_TOML, "--directions", "8", "--duration", "0.2",
                   "--workers", "1", "--midline-directions", "0", "--refine-tolerance-mm", "0",
-                  "--out", out], capsys)
+                  "--no-figures", "--out", out], capsys)
     cfg = load_config(MOBILE_TOML)
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["config_hash"] == cfg.hash and manifest["config_name"] == "mobile_hyoid"

@@ -20,11 +20,12 @@ ACCURACY_MM = comparison.SAMPLE_EDGE_MM / math.sqrt(3)  # the documented Hausdor
 
 @pytest.fixture(scope="module")
 def result(tmp_path_factory):
-    """One small envelope (40 directions, 0.3 s movements), as `envelope run` writes it."""
+    """One small envelope (40 directions, 0.3 s movements), as `envelope run` writes it (no
+    figures: a comparison reads the meshes and tables and draws its own)."""
     out = tmp_path_factory.mktemp("compare") / "default"
     assert main(["run", "--config", "configs/koolstra2001.toml", "--directions", "40",
                  "--midline-directions", "0", "--refine-tolerance-mm", "0",
-                 "--duration", "0.3", "--workers", "1", "--out", str(out)]) == 0
+                 "--duration", "0.3", "--workers", "1", "--no-figures", "--out", str(out)]) == 0
     return out
 
 

@@ -83,7 +83,8 @@ def _refused(argv: list[str], folder: Path, capsys, *words: str) -> str:
 
 @pytest.mark.parametrize("argv, words", [
     (OTHER, ["holds the result of another envelope run"]),  # other settings
-    ([*SMALL[:-2], "--workers", "2"], None),  # the same run: its own folder (workers not keyed)
+    # the same run: its own folder (workers and figures not keyed)
+    ([*SMALL[:-2], "--workers", "2", "--no-figures"], None),
 ])
 def test_a_run_of_other_settings_is_refused_before_anything_changes(finished, tmp_path, capsys,
                                                                     argv, words):

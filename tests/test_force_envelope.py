@@ -22,9 +22,10 @@ from envelope.outputs.stl import stl_triangles
 
 @pytest.fixture(scope="module")
 def tiny_envelope(tmp_path_factory) -> ev.Envelope:
-    """An envelope of 8 directions of the default jaw (no refinement, one process)."""
+    """An envelope of 8 directions of the default jaw (no refinement, one process, no
+    figures: the force envelope reads its tables)."""
     return ev.run_envelope(KOOLSTRA_TOML, directions=8, duration_s=0.2, midline_directions=0,
-                           refine_tolerance_mm=0.0, workers=1,
+                           refine_tolerance_mm=0.0, workers=1, figures=False,
                            out=tmp_path_factory.mktemp("tiny") / "run")
 
 

@@ -281,7 +281,7 @@ def stubs():
         return pd.DataFrame(columns=["movement", "excursion_mm", "status"])
 
     def build_result(cfg, settings, out, workers, backend, scheduler, hull, alpha, progress,
-                     include_unsettled=False, uncertainty=None):
+                     include_unsettled=False, figures=True, uncertainty=None):
         accepted(settings)
         assert checks.WORKERS.holds(workers) and checks.ALPHA.holds(alpha)
         assert backend in BACKENDS
@@ -297,7 +297,7 @@ def stubs():
         reached.append("compare")
         return pd.DataFrame(columns=["kind"])
 
-    def run_sweep(config_path, axes, settings, out, workers, progress=None):
+    def run_sweep(config_path, axes, settings, out, workers, progress=None, figures=True):
         accepted(settings)
         reached.append("sweep")
         return pd.DataFrame(columns=["run_status"])

@@ -181,11 +181,12 @@ def test_the_reach_probability_is_the_share_of_sample_envelopes_holding_each_pla
 
 @pytest.fixture(scope="module")
 def flat(tmp_path_factory):
-    """A population without spread and the one run it must equal."""
+    """A population without spread and the one run it must equal (drawing no figures, as the
+    population's samples draw none)."""
     base = tmp_path_factory.mktemp("flat")
     pop = ev.run_population(KOOLSTRA_TOML, FLAT_VARY, out=base / "pop", workers=2, **FLAT)
     run = ev.run_envelope(KOOLSTRA_TOML, out=base / "run", workers=2, refine_tolerance_mm=0.0,
-                          **SETTINGS)
+                          figures=False, **SETTINGS)
     return pop, run
 
 

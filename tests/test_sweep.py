@@ -10,6 +10,7 @@ from types import SimpleNamespace
 import pandas as pd
 import pytest
 
+from envelope.explore import manifest
 from envelope.explore import run as explore
 from envelope.explore.record import MOVEMENTS_FILE
 from envelope.outputs.style import path_words
@@ -17,8 +18,10 @@ from envelope.studies import sweep
 from envelope.studies.envelope import RUNS
 from envelope.cli import main
 
+# no figures: the runs' tables and meshes are the same without (tests/test_api.py), and
+# these tests are about the movements and tables (the sweep's own figures are still drawn)
 SETTINGS = ["--directions", "40", "--midline-directions", "0", "--refine-tolerance-mm", "0",
-            "--duration", "0.3", "--workers", "1"]
+            "--duration", "0.3", "--workers", "1", "--no-figures"]
 SCALE = "muscles.all.max_force"
 ARGS = ["sweep", "--config", "configs/koolstra2001.toml", "--scale", f"{SCALE}=0.5,1", *SETTINGS]
 STOP = 10  # movements of the second run finished before the interruption
@@ -39,7 +42,7 @@ def swept(tmp_path_factory):
     log = SimpleNamespace(out=out, builds=[], movements=[])
     real_build, real_direction = sweep.build_result, explore.run_direction
 
-    def build(cfg, settings, folder, workers, progress):
+    def build(cfg, settings, folder, workers, progress, figures):
         log.builds[-1].append(folder.name)
 
         def interrupting(done, total, failed):
@@ -47,7 +50,8 @@ def swept(tmp_path_factory):
             if log.interrupt and len(log.builds[-1]) == 2 and done == STOP:
                 raise KeyboardInterrupt
 
-        return real_build(cfg, settings, folder, workers, progress=interrupting)
+        return real_build(cfg, settings, folder, workers, progress=interrupting,
+                          figures=figures)
 
     def direction(*args):
         log.movements[-1].append(args[3])
@@ -118,6 +122,14 @@ def test_sweep_outputs_and_their_columns(swept):
     assert recorded["scale"] == [f"{SCALE}=0.5,1"] and recorded["settings"]["directions"] == 40
 
 
+def test_a_run_without_figures_is_not_reused_where_figures_are_asked_for(swept):
+    for folder in map(Path, swept.table["run_dir"]):
+        info = json.loads((folder / "manifest.json").read_text())
+        assert info["figures"] is False and not list(folder.rglob("*.png"))
+        assert manifest.holds_run(folder, info["run_key"])  # --no-figures again: reused
+        assert not manifest.holds_run(folder, info["run_key"], figures=True)  # built again
+
+
 def test_sweep_rows_equal_the_separate_runs(swept, tmp_path):
     """The 1.0 row is the default config's physics: `envelope run` of default.toml with the same
     settings gives the same metrics, to the last digit written."""
@@ -176,7 +188,8 @@ def test_a_failed_run_is_recorded_and_the_others_finish(tmp_path, capsys):
     out = tmp_path / "f"
     argv = ["sweep", "--config", "configs/koolstra2001.toml", "--set",
             "joint.contact_stiffness_n_per_m=1,2e6", "--directions", "8",
-            "--midline-directions", "0", "--duration", "0.2", "--workers", "1", "--out", str(out)]
+            "--midline-directions", "0", "--duration", "0.2", "--workers", "1", "--no-figures",
+            "--out", str(out)]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "1 of 2 runs failed" in err and "contact_stiffness_n_per_m=1" in err

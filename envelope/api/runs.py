@@ -36,6 +36,7 @@ def run_envelope(config: str | os.PathLike | JawConfig, *, directions: int = 400
                  scheduler: str | None = None, refine_tolerance_mm: float = 0.5,
                  refine_budget: int | None = None, midline_directions: int = 72,
                  include_unsettled: bool = False, uncertainty: int = 0,
+                 figures: bool = True,
                  progress: Callable[[int, int, int], None] | None = None,
                  uncertainty_progress: Callable[[str, int, int, int], None] | None = None
                  ) -> Envelope:
@@ -53,7 +54,8 @@ def run_envelope(config: str | os.PathLike | JawConfig, *, directions: int = 400
     config's stated ranges and run with the same goals (no refinement) in
     ``out/uncertainty/`` (a population folder), and metrics.csv gains every measure's 5th and
     95th percentile over them (``<measure>_p05``, ``_p95``), the Posselt figure their band.
-    Written into ``out`` (default ``results/<config name>``) and resumed there if
+    With ``figures`` false no figure is drawn (the tables, meshes and report are the same;
+    figures are most of a small run's time). Written into ``out`` (default ``results/<config name>``) and resumed there if
     interrupted. ``progress(done, total, failed)`` is called after each movement of the run,
     ``uncertainty_progress(stage, done, total, failed)`` after each movement (stage
     ``movements``) and sample folder (``samples``) of the uncertainty population."""
@@ -65,6 +67,7 @@ def run_envelope(config: str | os.PathLike | JawConfig, *, directions: int = 400
     check_choice("hull", hull, HULL_CHOICES)
     _check_backend(backend, scheduler)
     include_unsettled = check_flag("include_unsettled", include_unsettled)
+    figures = check_flag("figures", figures)
     check_callback("progress", progress)
     check_callback("uncertainty_progress", uncertainty_progress)
     samples = UNCERTAINTY.check("uncertainty", uncertainty)
@@ -87,7 +90,8 @@ def run_envelope(config: str | os.PathLike | JawConfig, *, directions: int = 400
                                                backend, scheduler, stage("movements"),
                                                stage("samples"))
         info = build_result(cfg, settings, folder, workers, backend, scheduler, hull, alpha_mm,
-                            progress, include_unsettled=include_unsettled, uncertainty=spread)
+                            progress, include_unsettled=include_unsettled, figures=figures,
+                            uncertainty=spread)
     return Envelope(folder, info)
 
 
@@ -199,7 +203,7 @@ def run_sweep(config: str | os.PathLike,
               out: str | os.PathLike, directions: int = 400, workers: int = 2,
               duration_s: float = 0.5, distance_mm: float = 60.0,
               refine_tolerance_mm: float = 0.5, refine_budget: int | None = None,
-              midline_directions: int = 72,
+              midline_directions: int = 72, figures: bool = True,
               progress: Callable[[str, int, int, int], None] | None = None) -> pd.DataFrame:
     """One envelope per parameter value, as ``envelope sweep``: ``axes`` maps ``set:PATH``
     (set the config value) or ``scale:PATH`` (multiply it) to its values, e.g.
@@ -207,8 +211,9 @@ def run_sweep(config: str | os.PathLike,
     the README; several axes give every combination, in their order). Runs go to
     ``out/runs/<config hash>/`` (reused when finished), their comparison and ``sweep.csv``
     into ``out``; returns the table of ``sweep.csv``. ``config`` is a TOML file; the run
-    settings are those of :func:`run_envelope`; ``progress(run, done, total, failed)`` is
-    called after each movement, ``run`` naming the run."""
+    settings are those of :func:`run_envelope`; with ``figures`` false the runs draw no
+    figures (the sweep's figure and comparison are drawn); ``progress(run, done, total,
+    failed)`` is called after each movement, ``run`` naming the run."""
     check_path("config", config)
     if isinstance(axes, Mapping):
         items = list(axes.items())
@@ -221,12 +226,13 @@ def run_sweep(config: str | os.PathLike,
                          f"such pairs, one or more, got {axes!r}")
     parsed = [_axis(key, values) for key, values in items]
     check_callback("progress", progress)
+    figures = check_flag("figures", figures)
     settings = _settings(directions, distance_mm, DURATION.check("duration_s", duration_s),
                          refine_tolerance_mm, refine_budget, midline_directions)
     workers = WORKERS.check("workers", workers)
     folder = writable_folder(out)
     with folder_refusals():
-        return write_sweep(config, parsed, settings, folder, workers, progress)
+        return write_sweep(config, parsed, settings, folder, workers, progress, figures)
 
 
 def write_report(folder: Envelope | str | os.PathLike) -> Path:

@@ -71,10 +71,12 @@ def read(folder: Path) -> dict:
     return data
 
 
-def holds_run(folder: Path, key: str) -> bool:
+def holds_run(folder: Path, key: str, figures: bool = False) -> bool:
     """Whether ``folder`` holds a finished, unaltered result of run ``key`` (reused by sweep
-    and population instead of computing it again)."""
+    and population instead of computing it again), with ``figures`` one that has its
+    figures."""
     try:
-        return read(folder).get("run_key") == key
+        info = read(folder)
     except ManifestError:
         return False
+    return info.get("run_key") == key and (info.get("figures", True) or not figures)

@@ -174,14 +174,15 @@ def derived_configs(raw: dict, source: str, axes: list[Axis]) -> list[tuple[dict
 
 
 def _run(cfg: JawConfig, settings: RunSettings, folder: Path, workers: int,
-         progress: Callable[[int, int, int], None] | None
+         progress: Callable[[int, int, int], None] | None, figures: bool
          ) -> tuple[dict, compare.EnvelopeFolder | None]:
-    """One run of the sweep, computed or reused: its sweep.csv fields and its envelope (None if
-    it failed)."""
+    """One run of the sweep, computed or reused (a run without figures is finished again
+    with them, from its recorded movements, when they are asked for): its sweep.csv fields
+    and its envelope (None if it failed)."""
     status = "reused"
-    if not manifest.holds_run(folder, run_key(cfg, settings)):
+    if not manifest.holds_run(folder, run_key(cfg, settings), figures):
         try:
-            build_result(cfg, settings, folder, workers, progress=progress)
+            build_result(cfg, settings, folder, workers, progress=progress, figures=figures)
             status = "computed"
         except Exception as exc:  # a failed run is recorded; the others go on
             return {"run_status": "failed", "message": f"{type(exc).__name__}: {exc}"}, None
@@ -196,9 +197,11 @@ def _run(cfg: JawConfig, settings: RunSettings, folder: Path, workers: int,
 
 def write_sweep(config: str | Path, axes: list[Axis], settings: RunSettings, out: Path,
                 workers: int = 2,
-                progress: Callable[[str, int, int, int], None] | None = None) -> pd.DataFrame:
-    """Run (or resume) every run of the sweep into ``out``, compare the finished ones, and
-    write sweep.csv, sweep.{png,svg} and sweep.json; ``progress(run, done, total, failed)`` is
+                progress: Callable[[str, int, int, int], None] | None = None,
+                figures: bool = True) -> pd.DataFrame:
+    """Run (or resume) every run of the sweep into ``out`` (with their figures unless
+    ``figures`` is false), compare the finished ones, and write sweep.csv, sweep.{png,svg}
+    and sweep.json; ``progress(run, done, total, failed)`` is
     called after each movement (``run`` names it: 'run 2/3 <config name>'). Returns the sweep
     table; raises :class:`SweepError` at the end if a run failed."""
     if not axes:
@@ -234,7 +237,7 @@ def write_sweep(config: str | Path, axes: list[Axis], settings: RunSettings, out
             folder = out / run_subfolder(cfg)
             label = f"run {k}/{len(runs)} {cfg.name}"
             fields, env = _run(cfg, settings, folder, workers, None if progress is None else
-                               functools.partial(progress, label))
+                               functools.partial(progress, label), figures)
             rows.append({**cells, "run_dir": str(folder), "config_name": cfg.name,
                          "label": cfg.label, "config_hash": cfg.hash, **fields})
             if env is not None:
