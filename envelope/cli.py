@@ -204,7 +204,7 @@ def cmd_run(args) -> None:
     try:
         env = run_envelope(cfg, out=out, workers=args.workers, hull=args.hull,
                            alpha_mm=args.alpha, backend=args.backend, scheduler=args.scheduler,
-                           include_unsettled=args.include_unsettled, figures=args.figures,
+                           include_unsettled=args.include_unsettled, figures=not args.no_figures,
                            progress=lambda *n: bars.update("", *n),
                            uncertainty=args.uncertainty,
                            uncertainty_progress=lambda stage, *n: bars.update(
@@ -244,7 +244,7 @@ def cmd_sweep(args) -> None:
         table = run_sweep(args.config, [(f"{'scale' if a.scale else 'set'}:{a.path}", a.values)
                                         for a in axes],
                           out=writable_folder(args.out, "--out"), workers=args.workers,
-                          figures=args.figures, progress=bars.update, **_settings(args))
+                          figures=not args.no_figures, progress=bars.update, **_settings(args))
     finally:
         bars.close()
     print(f"{len(table)} runs ({(table['run_status'] == 'reused').sum()} reused); table in "
@@ -452,7 +452,7 @@ def parser() -> argparse.ArgumentParser:
                         "sample")
     r.add_argument("--include-unsettled", action="store_true",
                    help="let movements still moving at the end into the hull")
-    r.add_argument("--no-figures", dest="figures", action="store_false",
+    r.add_argument("--no-figures", action="store_true",
                    help="draw no figures (the same tables, meshes and report; figures are "
                         "most of a small run's time)")
     r.add_argument("--alpha", type=_bounded(ALPHA), default=DEFAULT_ALPHA_MM,
@@ -480,7 +480,7 @@ def parser() -> argparse.ArgumentParser:
                    metavar="KEY=F1,F2", help="multiply a config value, repeatable")
     _envelope_options(w)
     w.add_argument("--out", required=True, help="output folder")
-    w.add_argument("--no-figures", dest="figures", action="store_false",
+    w.add_argument("--no-figures", action="store_true",
                    help="the runs draw no figures (the sweep's figure and comparison are "
                         "drawn)")
     w.set_defaults(func=cmd_sweep)

@@ -219,11 +219,12 @@ def test_a_run_with_no_figures_writes_every_other_file_byte_for_byte(small_envel
     assert sum(map(_figure, drawn["files"])) >= 9  # Posselt, gothic arch, the border's seven
     # the movements, tables and meshes do not depend on the figures: the same bytes
     assert info["files"] == {name: f for name, f in drawn["files"].items() if not _figure(name)}
-    # asked for, the figures are drawn from the recorded movements, none computed again
-    again = ev.run_envelope(KOOLSTRA_TOML, directions=12, duration_s=0.2, workers=1, out=bare,
+    # asked for, the figures are drawn from the recorded movements, none computed again, here
+    # on two workers: the pool draws the figures one process drew, byte for byte (PNG and SVG)
+    again = ev.run_envelope(KOOLSTRA_TOML, directions=12, duration_s=0.2, workers=2, out=bare,
                             midline_directions=0, refine_tolerance_mm=0)
-    assert again.manifest["files"].keys() == drawn["files"].keys()
     assert again.manifest["reused"]["movements"] == 12
+    assert again.manifest["files"] == drawn["files"]
 
 
 def test_a_rerun_that_reuses_every_movement_keeps_the_times_of_the_computation(tmp_path):

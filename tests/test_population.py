@@ -121,6 +121,11 @@ def test_the_same_population_on_a_dask_cluster_gives_the_same_numbers(population
         assert np.array_equal(again.mesh(p).vertices, population.mesh(p).vertices)
     assert np.array_equal(again.reach_probability.probability,
                           population.reach_probability.probability)
+    # its figures drawn in this process are those the loky run's workers drew, byte for byte
+    for stem in ("tornado", "histograms", "posselt_percentiles"):
+        for suffix in (".png", ".svg"):
+            name = f"{stem}{suffix}"
+            assert again.manifest["files"][name] == population.manifest["files"][name], name
 
 
 def _stops(population) -> np.ndarray:

@@ -55,8 +55,9 @@ def run_envelope(config: str | os.PathLike | JawConfig, *, directions: int = 400
     ``out/uncertainty/`` (a population folder), and metrics.csv gains every measure's 5th and
     95th percentile over them (``<measure>_p05``, ``_p95``), the Posselt figure their band.
     With ``figures`` false no figure is drawn (the tables, meshes and report are the same;
-    figures are most of a small run's time). Written into ``out`` (default ``results/<config name>``) and resumed there if
-    interrupted. ``progress(done, total, failed)`` is called after each movement of the run,
+    figures are most of a small run's time). Written into ``out`` (default
+    ``results/<config name>``) and resumed there if interrupted. ``progress(done, total,
+    failed)`` is called after each movement of the run,
     ``uncertainty_progress(stage, done, total, failed)`` after each movement (stage
     ``movements``) and sample folder (``samples``) of the uncertainty population."""
     cfg = as_config(config)

@@ -87,7 +87,9 @@ def save(fig: Figure, stem: Path) -> list[Path]:
 def render(fig: Figure) -> tuple[bytes, bytes]:
     """``fig`` as PNG (150 dpi) and SVG bytes, the SVG's text kept as text (editable in a
     vector editor, and a fraction of the size and time of text as glyph outlines). Every text
-    is drawn as written: names and labels from a config (``jaw $^$``) are not math markup."""
+    is drawn as written: names and labels from a config (``jaw $^$``) are not math markup.
+    The same figure gives the same bytes in every process and run: the SVG carries no date,
+    and its element ids are hashes of their content (matplotlib's default ids are random)."""
     from matplotlib import rc_context
     from matplotlib.text import Text
 
@@ -97,10 +99,10 @@ def render(fig: Figure) -> tuple[bytes, bytes]:
     fig.savefig(png, format="png", dpi=150)
     # laid out for the PNG (in inches: the same at any dpi); no layout engine at all, not even
     # matplotlib's placeholder for "none", which makes savefig draw the figure twice
-    with rc_context({"svg.fonttype": "none", "figure.autolayout": False,
-                     "figure.constrained_layout.use": False}):
+    with rc_context({"svg.fonttype": "none", "svg.hashsalt": "envelope",
+                     "figure.autolayout": False, "figure.constrained_layout.use": False}):
         fig.set_layout_engine(None)
-        fig.savefig(svg, format="svg")
+        fig.savefig(svg, format="svg", metadata={"Date": None})
     return png.getvalue(), svg.getvalue()
 
 

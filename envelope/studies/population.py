@@ -39,7 +39,8 @@ from ..config.parameters import config_hash
 from ..explore import lock, manifest, ownership
 from ..explore.directions import first_directions
 from ..explore.record import MOVEMENTS_FILE, append_movement, is_valid, open_record
-from ..explore.run import Shipped, parallel_map, run_direction
+from ..explore.run import (Shipped, parallel_map, results, run_direction, stopped_on_error,
+                           submit)
 from ..explore.settings import RunSettings, run_key
 from ..files import now, versions, write_json
 from ..files import open_record as open_record_file
@@ -50,6 +51,7 @@ from ..outputs.stl import write_stl
 from ..outputs.tables import write_csv
 from . import compare
 from .envelope import RUNS, build_result, directions_words, run_subfolder
+from .envelope import draw as draw_figure
 from .sampling import Design, Factor, Vary, draw, factors, sample_config
 from .sensitivity import sensitivity_descriptions, sensitivity_table
 from .sweep import RUN_COLUMNS
@@ -264,7 +266,10 @@ def write_population(plan_: Plan, out: Path, workers: int = 2, backend: str = "l
     owner = population_owner(record)
     ownership.check(out, owner)
     started = now()
-    with lock.writing(out):
+    pool = workers if backend == "loky" and workers > 1 else 0  # draws the figures
+    # the pool stopped on any error before the lock is let go: no figure of this folder is
+    # drawn on after it
+    with lock.writing(out), stopped_on_error(bool(pool)):
         ownership.check(out, owner)
         manifest.remove(out)
         write_json(out / POPULATION_FILE, {"key": owner.key, **record, "started": started})
@@ -276,7 +281,7 @@ def write_population(plan_: Plan, out: Path, workers: int = 2, backend: str = "l
         ran = {m.index for m in todo}
         status = {m.index: "failed" if m.index in failures else
                   "computed" if m.index in ran else "reused" for m in plan_.samples}
-        info = write_outputs(plan_, out, status, failures)
+        info = write_outputs(plan_, out, status, failures, pool)
         return manifest.write(out, owner.command, owner.key, {
             "kind": KIND, "config": plan_.base.path,
             "config_name": f"population of {plan_.base.name}", "config_hash": plan_.base.hash,
@@ -373,8 +378,10 @@ def percentile_meshes(stops: dict[int, np.ndarray]) -> dict[int, object]:
 
 
 def write_outputs(plan_: Plan, out: Path, status: dict[int, str],
-                  failures: dict[int, str]) -> dict:
-    """Every population output in ``out``; returns the files and the manifest's counts."""
+                  failures: dict[int, str], pool: int = 0) -> dict:
+    """Every population output in ``out``, the figures drawn on the run's ``pool`` of loky
+    workers while this process writes the rest (0: here, one after the other); returns the
+    files and the manifest's counts."""
     rows, envelopes, stops = _sample_tables(plan_, out, status, failures)
     if not envelopes:
         listing = "; ".join(f"sample {r['sample']}: {r['message']}" for r in rows[:3])
@@ -398,6 +405,10 @@ def write_outputs(plan_: Plan, out: Path, status: dict[int, str],
                               about="per measure: mean, SD and percentiles over the samples")
     sens = sensitivity_table(plan_.settings.design, table[params], table[measures],
                              plan_.settings.seed)
+    headline = [m for m in HEADLINE if m in measures]
+    figures = [(population_figures.tornado, (sens, headline, out / "tornado")),
+               (population_figures.histograms, (table, headline, out / "histograms"))]
+    drawing = submit(draw_figure, figures, pool) if pool else []
     files += write_csv(out / "sensitivity.csv", sens, sensitivity_descriptions(),
                               about="per measure and varied parameter: "
                                     + ("Sobol' indices" if plan_.settings.design is
@@ -413,13 +424,15 @@ def write_outputs(plan_: Plan, out: Path, status: dict[int, str],
                               about="the percentile hulls envelope_pXX.stl and their extents")
     field = reach.reach_probability([e.mesh for e in envelopes.values()])
     files.append(reach.save_reach_probability(field, out / reach.REACH_FILE))
-    files += population_figures.tornado(sens, [m for m in HEADLINE if m in measures],
-                                        out / "tornado")
-    files += population_figures.histograms(table, [m for m in HEADLINE if m in measures],
-                                           out / "histograms")
-    files += population_figures.percentile_posselt(meshes, out / "posselt_percentiles",
-                                                   f"{plan_.base.name}: population of "
-                                                   f"{len(envelopes)} samples")
+    figures.append((population_figures.percentile_posselt, (
+        meshes, out / "posselt_percentiles",
+        f"{plan_.base.name}: population of {len(envelopes)} samples")))
+    if pool:
+        drawing += submit(draw_figure, figures[len(drawing):], pool)
+        list(results(drawing))  # every figure drawn (or the workers stopped)
+        files += [path for future in drawing for path in future.result()]
+    else:
+        files += [path for plot, args in figures for path in plot(*args)]
     write_json(out / "config.json", raw)
     files += [out / "config.json", out / POPULATION_FILE]
     counts = {k: int(np.nansum(table[f"movements_{k}"].to_numpy(dtype=float)))
