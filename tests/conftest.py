@@ -192,36 +192,34 @@ _SHARED_SCOPES = ("module", "class", "package")
 #: the tests (or the first test of a group, whose setup runs its module's fixture) that took
 #: 10 s or more in a serial run, with that time in seconds (measured on 2 busy cores, pytest
 #: --durations): sent first, longest first, so that no long job is left for the end. A test
-#: marked slow and not listed counts 20 s; the rest are short. Only the order depends on it.
+#: marked slow and not listed counts 20 s (slow ones that take less are listed with their
+#: time); the rest are short. Only the order depends on it.
 _SECONDS = {
     "test_ctrl_c_with_two_loky_workers_exits_130_keeping_the_finished_movements": 75,
     "test_ctrl_c_on_a_dask_cluster_exits_130_keeping_the_finished_movements": 65,
     "test_an_example_runs_and_writes_its_outputs[sweep]": 70,
     "test_a_population_writes_its_tables_meshes_figures_and_manifest": 100,  # + flat, dask
     "test_an_example_runs_and_writes_its_outputs[comparison]": 53,
-    "test_an_interrupted_sweep_resumes_without_recomputing": 70,
+    "test_an_interrupted_sweep_resumes_without_recomputing": 25,
     "test_border_writes_the_table_and_every_movement": 34,
-    "test_a_rerun_that_reuses_every_movement_keeps_the_times_of_the_computation": 31,
     "test_run_uncertainty_gives_percentiles_of_every_measure_and_the_band": 29,
     "test_an_example_runs_and_writes_its_outputs[envelope_run]": 28,
     "test_a_run_of_other_settings_is_refused_before_anything_changes[argv0-words0]": 45,
-    "test_a_failed_run_is_recorded_and_the_others_finish": 24,
     "test_workers_end_when_their_parent_is_killed": 22,
     "test_resuming_says_how_many_movements_are_reused_and_computed": 21,
     "test_a_cold_cache_prints_the_compile_notice_before_the_first_movement": 19,
     "test_a_mutated_config_passes_check_or_is_refused_naming_the_key": 19,
     "test_two_workers_equal_one": 18,
     "test_dask_backend_equals_local": 25,
-    "test_run_of_the_mobile_hyoid": 17,
+    "test_run_of_the_mobile_hyoid": 4,
     "test_page_is_self_contained_with_every_figure_embedded": 40,  # + the browser tests
     "test_a_damaged_config_file_passes_check_or_is_refused_in_one_line": 15,
     "test_a_loaded_result_is_the_object_a_run_returns": 15,
-    "test_an_envelope_compared_with_itself_differs_in_nothing": 14,
     "test_the_border_table_is_border_csv": 12,
     "test_a_command_line_is_refused_in_one_line_or_reaches_the_computation": 12,
     "test_run_writes_a_watertight_envelope_matching_its_metrics": 11,
     "test_random_folder_operations_lose_nothing_and_refusals_change_nothing": 11,
-    "test_an_envelope_carries_the_holding_and_force_measures": 15,
+    "test_an_envelope_carries_the_holding_and_force_measures": 8,
 }
 
 
