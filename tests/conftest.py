@@ -24,6 +24,7 @@ import numpy as np  # noqa: E402
 import pytest
 # CI=true: the only checks of the browser and dask paths may not skip (a hook, found by name)
 from ci_rules import pytest_runtest_makereport  # noqa: F401
+from warm_cache import PARTS as WARM_PARTS
 
 from envelope.config.loader import load_config, parse_config, read_toml
 from envelope.model.jaw import JawModel
@@ -165,6 +166,10 @@ def small_envelope(tmp_path_factory):
 
 # -- pytest-xdist (`make test`: -n 2 --dist loadgroup) ---------------------------------------
 
+#: above this the warm-up says how long it compiled (a warm cache takes about 4 s)
+WARM_CACHE_S = 20.0
+
+
 def pytest_configure(config):
     """With test processes (xdist's ``-n``), before they start: fill numba's cache once, the
     movement loop and the functions called from Python compiled at once in two processes
@@ -178,12 +183,12 @@ def pytest_configure(config):
     script = Path(__file__).with_name("warm_cache.py")
     procs = [subprocess.Popen([sys.executable, str(script), part], cwd=ROOT,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-             for part in ("loop", "python")]
+             for part in WARM_PARTS]
     for proc, out in [(p, p.communicate()[0]) for p in procs]:
         if proc.returncode:  # the tests that need that part fail on their own; this says why
             sys.stderr.write(f"tests/warm_cache.py {proc.args[-1]} failed:\n{out[-3000:]}\n")
     took = time.monotonic() - started
-    if took > 20.0:
+    if took > WARM_CACHE_S:
         sys.stderr.write(f"compiled the model into numba's cache in {took:.0f} s (once: the "
                          "test processes load it)\n")
 

@@ -216,7 +216,8 @@ def test_a_run_with_no_figures_writes_every_other_file_byte_for_byte(small_envel
     drawn, info = small_envelope.manifest, manifest.read(bare)
     assert drawn["figures"] is True and info["figures"] is False
     assert not [p for p in bare.rglob("*") if _figure(p.name)]
-    assert sum(map(_figure, drawn["files"])) >= 9  # Posselt, gothic arch, the border's seven
+    # PNG and SVG of Posselt's, the gothic arch's and the border's seven (condylar, six bars)
+    assert sum(map(_figure, drawn["files"])) == 2 * 9
     # the movements, tables and meshes do not depend on the figures: the same bytes
     assert info["files"] == {name: f for name, f in drawn["files"].items() if not _figure(name)}
     # asked for, the figures are drawn from the recorded movements, none computed again, here

@@ -206,6 +206,12 @@ def _cores() -> int:
 _POOLS: list = []  # the executor :func:`_pool` last returned
 
 
+def has_pool(backend: str, workers: int) -> bool:
+    """Whether a job on ``backend`` with ``workers`` runs on a loky pool of this process's
+    own, which can draw its figures too (with one worker or on dask they are drawn here)."""
+    return backend == "loky" and workers > 1
+
+
 def submit(fn: Callable, jobs: list[tuple], workers: int) -> list[Future]:
     """``fn(*job)`` for every job on the pool of ``workers`` loky processes (started here if
     it is not yet), in order; collect them with :func:`results`."""

@@ -24,7 +24,8 @@ from ..explore.border import border_extents, border_limits_of, border_table, run
 from ..explore.record import MOVEMENTS_FILE, RUN_KEY_FILE, is_settled, is_valid, run_owner
 from ..explore.directions import first_directions
 from ..explore.rounds import hull_rows, points_of, run_rounds, stop_points
-from ..explore.run import load_model, results, start_workers, stopped_on_error, submit
+from ..explore.run import (has_pool, load_model, results, start_workers, stopped_on_error,
+                           submit)
 from ..explore.settings import RunError, RunSettings
 from ..files import now, read_json, versions, write_bytes, write_json
 from ..frame import FRAME
@@ -105,7 +106,7 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
     edge = overbite_and_edge_mm(cfg)
     owner = run_owner(cfg, settings)
     ownership.check(out, owner)
-    pooled = backend == "loky" and workers > 1  # else every figure is drawn in this process
+    pooled = has_pool(backend, workers)  # else every figure is drawn in this process
     # the pool stopped on any error before the lock is let go: no figure of this folder is
     # drawn on after it
     with lock.writing(out), stopped_on_error(pooled):

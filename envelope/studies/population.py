@@ -16,7 +16,8 @@ phases, both resumable:
 Then the population's own outputs (:func:`write_outputs`): ``population.csv``,
 ``summary.csv``, ``sensitivity.csv``, ``percentile_envelopes.csv``, the percentile hulls
 ``envelope_p05/p50/p95.stl`` and ``reach_probability.npz`` (:mod:`envelope.analysis.reach`), the
-figures (:mod:`envelope.outputs.population_figures`), ``config.json``, ``population.json`` (the
+figures (:mod:`envelope.outputs.population_figures`; drawn on the local workers, as a run's
+are), ``config.json``, ``population.json`` (the
 settings and samples) and ``manifest.json`` (written last). A sample that fails is a row
 with its message; the others go on.
 """
@@ -39,8 +40,8 @@ from ..config.parameters import config_hash
 from ..explore import lock, manifest, ownership
 from ..explore.directions import first_directions
 from ..explore.record import MOVEMENTS_FILE, append_movement, is_valid, open_record
-from ..explore.run import (Shipped, parallel_map, results, run_direction, stopped_on_error,
-                           submit)
+from ..explore.run import (Shipped, has_pool, parallel_map, results, run_direction,
+                           stopped_on_error, submit)
 from ..explore.settings import RunSettings, run_key
 from ..files import now, versions, write_json
 from ..files import open_record as open_record_file
@@ -266,7 +267,7 @@ def write_population(plan_: Plan, out: Path, workers: int = 2, backend: str = "l
     owner = population_owner(record)
     ownership.check(out, owner)
     started = now()
-    pool = workers if backend == "loky" and workers > 1 else 0  # draws the figures
+    pool = workers if has_pool(backend, workers) else 0  # draws the figures
     # the pool stopped on any error before the lock is let go: no figure of this folder is
     # drawn on after it
     with lock.writing(out), stopped_on_error(bool(pool)):
@@ -406,9 +407,10 @@ def write_outputs(plan_: Plan, out: Path, status: dict[int, str],
     sens = sensitivity_table(plan_.settings.design, table[params], table[measures],
                              plan_.settings.seed)
     headline = [m for m in HEADLINE if m in measures]
-    figures = [(population_figures.tornado, (sens, headline, out / "tornado")),
-               (population_figures.histograms, (table, headline, out / "histograms"))]
-    drawing = submit(draw_figure, figures, pool) if pool else []
+    # the figures that need no hull, drawn while this process makes them
+    early = [(population_figures.tornado, (sens, headline, out / "tornado")),
+             (population_figures.histograms, (table, headline, out / "histograms"))]
+    drawing = submit(draw_figure, early, pool) if pool else []
     files += write_csv(out / "sensitivity.csv", sens, sensitivity_descriptions(),
                               about="per measure and varied parameter: "
                                     + ("Sobol' indices" if plan_.settings.design is
@@ -424,15 +426,15 @@ def write_outputs(plan_: Plan, out: Path, status: dict[int, str],
                               about="the percentile hulls envelope_pXX.stl and their extents")
     field = reach.reach_probability([e.mesh for e in envelopes.values()])
     files.append(reach.save_reach_probability(field, out / reach.REACH_FILE))
-    figures.append((population_figures.percentile_posselt, (
+    late = [(population_figures.percentile_posselt, (
         meshes, out / "posselt_percentiles",
-        f"{plan_.base.name}: population of {len(envelopes)} samples")))
+        f"{plan_.base.name}: population of {len(envelopes)} samples"))]
     if pool:
-        drawing += submit(draw_figure, figures[len(drawing):], pool)
+        drawing += submit(draw_figure, late, pool)
         list(results(drawing))  # every figure drawn (or the workers stopped)
         files += [path for future in drawing for path in future.result()]
     else:
-        files += [path for plot, args in figures for path in plot(*args)]
+        files += [path for plot, args in early + late for path in plot(*args)]
     write_json(out / "config.json", raw)
     files += [out / "config.json", out / POPULATION_FILE]
     counts = {k: int(np.nansum(table[f"movements_{k}"].to_numpy(dtype=float)))
