@@ -237,6 +237,29 @@ def test_resuming_says_how_many_movements_are_reused_and_computed(tmp_path, caps
     assert "resuming: 3 movements of this run recorded, 5 to compute" in err, err
 
 
+def test_a_finished_refined_run_run_again_reuses_every_round_and_warns_of_nothing(tmp_path,
+                                                                                capsys):
+    """Each refinement round reads the record for its own directions, and the lines of the
+    rounds after it wait for theirs. Before, a finished refined run run again (`make envelope`
+    twice) warned at every round but the last that lines were torn or not of this run and
+    would be computed again, and then computed nothing."""
+    out = tmp_path / "refined"
+    options = ["--directions", "16", "--midline-directions", "8", "--refine-tolerance-mm",
+               "0.5", "--refine-budget", "8", "--duration", "0.2", "--workers", "1",
+               "--no-figures"]
+    assert run(out, *options) == 0
+    rounds = json.loads((out / "manifest.json").read_text())["refinement"]["rounds"]
+    assert len(rounds) > 1 and rounds[-1]["directions"] > 24  # it refined
+    record = (out / MOVEMENTS_FILE).read_bytes()
+    capsys.readouterr()
+    assert run(out, *options) == 0
+    err = capsys.readouterr().err
+    assert "warning" not in err and "resuming: 24 movements of this run recorded, 0 to compute" \
+        in err, err
+    assert (out / MOVEMENTS_FILE).read_bytes() == record  # nothing computed again
+    assert json.loads((out / "manifest.json").read_text())["refinement"]["rounds"] == rounds
+
+
 @pytest.mark.slow
 def test_workers_end_when_their_parent_is_killed(tmp_path):
     """kill -9 of `envelope run` left its loky workers running 8 s later; they now end within

@@ -3,7 +3,8 @@ written whole (flushed and fsynced), each carrying the run key; ``run_key.json``
 whose folder it is; and the files a run folder may hold (:data:`RUN_FILES`). Lines that are
 torn, not JSON or not a movement of this run are skipped and their movements computed again; a
 second line for a finished direction is ignored (the first is kept); one logged warning counts
-each."""
+each. A line of this run toward a direction that only a later refinement round asks for waits
+for that round (a finished run resumed reads its refinements' lines round by round)."""
 
 from __future__ import annotations
 
@@ -52,6 +53,7 @@ class Record:
     rows: list[dict]  # its movements, the first line of each direction (run key removed)
     skipped: int  # lines torn, not UTF-8 JSON, or not a movement of this run
     duplicates: int  # later lines for a direction already finished (ignored)
+    later: int = 0  # lines toward directions only a later refinement round asks for
 
 
 def _finite(x) -> bool:
@@ -78,13 +80,26 @@ def _movement(obj, key: str, dirs: np.ndarray) -> dict | None:
     return row
 
 
-def read_record(out: Path, key: str, dirs: np.ndarray) -> Record:
+def _later(obj, key: str, asked: int, most: int) -> bool:
+    """Whether a parsed record line is of run ``key`` toward a direction id from ``asked`` up
+    to ``most``: one that only a later refinement round asks for."""
+    i = obj.get("direction_id") if isinstance(obj, dict) and obj.get("run_key") == key else None
+    return isinstance(i, int) and not isinstance(i, bool) and asked <= i < most
+
+
+def read_record(out: Path, key: str, dirs: np.ndarray, most: int | None = None) -> Record:
     """The movements of run ``key`` (directions ``dirs``, by id) recorded in ``out``: per
     direction its lines up to the first that gave a stopping point (a failed movement is tried
-    again, so its later line counts); a line after that one is a duplicate, ignored."""
+    again, so its later line counts); a line after that one is a duplicate, ignored. ``most``:
+    the most directions the run can have (:attr:`RunSettings.most_directions`); a line toward
+    an id from ``len(dirs)`` up to it counts as ``later``, not as skipped."""
     record = Record([], 0, 0)
     finished = set()
+    most = len(dirs) if most is None else most
     for _, obj in json_lines(Path(out) / MOVEMENTS_FILE):
+        if _later(obj, key, len(dirs), most):
+            record.later += 1
+            continue
         row = _movement(obj, key, dirs)
         if row is None:
             record.skipped += 1
@@ -151,7 +166,7 @@ def open_record(out: Path, config: JawConfig, settings: RunSettings,
     a since-fixed bug must not stick, and a deterministic one simply fails again)."""
     owner = run_owner(config, settings)
     ownership.check(out, owner)
-    record = read_record(out, owner.key, dirs)
+    record = read_record(out, owner.key, dirs, settings.most_directions)
     _write_stamp(out, owner.key, config, settings, record)
     manifest.remove(out)
     if record.skipped:

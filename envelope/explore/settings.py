@@ -46,6 +46,13 @@ class RunSettings:
             return self.refine_budget
         return max(0, self.directions // 2 - self.midline_directions)
 
+    @property
+    def most_directions(self) -> int:
+        """The most directions the run can have (their ids are 0 to this): the first set and,
+        when it refines, its budget."""
+        refined = self.budget if self.refine_tolerance_mm > 0 else 0
+        return self.directions + self.midline_directions + refined
+
     def validate(self) -> None:
         if not isinstance(self.directions, int) or not 4 <= self.directions <= MAX_DIRECTIONS:
             raise RunError(f"--directions: expected an integer in [4, {MAX_DIRECTIONS}], got "
