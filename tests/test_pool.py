@@ -61,7 +61,8 @@ def test_a_consumer_that_stops_early_stops_the_pool():
 
 @pytest.mark.parametrize("module, absent", [
     ("envelope", ("envelope.api", "matplotlib", "pandas", "trimesh", "scipy")),
-    ("envelope.explore.run", ("envelope.api", "envelope.studies", "matplotlib", "trimesh")),
+    ("envelope.explore.run", ("envelope.api", "envelope.studies", "matplotlib", "trimesh",
+                              "scipy.optimize")),
     # half a second each: only the commands that draw samples, or draw figures in this process
     ("envelope.cli", ("scipy.stats", "matplotlib")),
 ])

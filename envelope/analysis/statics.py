@@ -37,7 +37,6 @@ from typing import Callable
 
 import numpy as np
 from numba import njit
-from scipy.optimize import linprog
 
 from ..control.movement import Status, Trajectory
 from ..model.dynamics import Kernel, StateArrays, Workspace, evaluate
@@ -273,6 +272,8 @@ def largest_bite(eq: Equilibrium, points_body: np.ndarray, direction: np.ndarray
     mandible frame; k points share it equally] exert along the unit ``direction`` (skull frame)
     with activations in [0, 1] and the reactions of ``eq`` (the object pushes back with
     ``-f direction``): a linear program, solved by HiGHS."""
+    from scipy.optimize import linprog  # 0.4 s to import: not in the movements' workers
+
     n, k = eq.muscles.shape[1], eq.reactions.shape[1]
     bite = -eq.force_wrench(points_body) @ np.asarray(direction, float)
     A = np.hstack([eq.muscles, eq.reactions, bite[:, None]])
