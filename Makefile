@@ -11,10 +11,17 @@ WORKERS ?= 2
 
 .PHONY: envelope test test-fast test-slow docs bench bench-accuracy validation configs clean
 
+# The install: uv (PyPI's `uv`, bootstrapped by the venv's pip) when it can, about 40 s where pip
+# takes 1 min 45 s of one core (README: Dependencies); pip if uv cannot (the same packages).
+# Bytecode is compiled at install: imports then read it, also where PYTHONDONTWRITEBYTECODE is set.
+EXTRAS := .[test,cluster,docs]
+
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test,cluster,docs]'
+	{ $(BIN)/pip install --quiet uv \
+	  && $(BIN)/uv pip install --quiet --python $(BIN)/python --compile-bytecode -e '$(EXTRAS)'; } \
+	|| { echo "uv could not install; installing with pip"; \
+	     $(BIN)/pip install --quiet --upgrade pip && $(BIN)/pip install --quiet -e '$(EXTRAS)'; }
 	touch $(STAMP)
 
 # its last line names the STL of the envelope (results/<config name>/envelope.stl)
