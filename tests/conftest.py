@@ -142,10 +142,11 @@ def checked_run() -> CheckedRun:
 
 @pytest.fixture(scope="module")
 def dask_cluster():
-    """A two-worker dask cluster on the loopback interface: its scheduler address."""
+    """A two-worker dask cluster on the loopback interface: its scheduler address (its HTTP
+    server on a free port: two test processes each start one)."""
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster:
+                                  host="127.0.0.1", dashboard_address=":0") as cluster:
         yield cluster.scheduler_address
 
 
