@@ -139,6 +139,27 @@ def test_torn_last_line_is_ignored(default_config, tmp_path):
     assert len(record.rows) == 4 and record.skipped == 1
 
 
+def test_the_most_directions_of_a_run_are_its_first_set_and_its_budget():
+    """The default run: 400 directions, 72 midline, and refinement within 1.5 x 400 (the
+    600 movements of `make envelope`); without refinement the first set alone."""
+    assert RunSettings().most_directions == 600
+    assert RunSettings(refine_tolerance_mm=0.0).most_directions == 472
+    assert RunSettings(16, midline_directions=8, refine_budget=8).most_directions == 32
+
+
+def test_lines_toward_later_rounds_wait_for_them(default_config, tmp_path):
+    """Read for the first two of four directions, the other two lines are a later round's
+    when the run can have four directions, and not of this run's directions when it cannot."""
+    settings = RunSettings(4, 60.0, 0.05, **NO_REFINE)
+    run_directions(default_config, settings, tmp_path, workers=1)
+    key, dirs = run_key(default_config, settings), first_directions(settings)
+    kept = read_record(tmp_path, key, dirs[:2], most=4)
+    assert len(kept.rows) == 2 and kept.later == 2 and kept.skipped == 0
+    assert {r["direction_id"] for r in kept.rows} == {0, 1}
+    alone = read_record(tmp_path, key, dirs[:2])
+    assert len(alone.rows) == 2 and alone.later == 0 and alone.skipped == 2
+
+
 def test_folder_with_another_run_is_refused(default_config, tmp_path):
     run_directions(default_config, RunSettings(4, 60.0, 0.05, **NO_REFINE), tmp_path, workers=1)
     before = (tmp_path / MOVEMENTS_FILE).read_text()

@@ -48,7 +48,7 @@ class RunSettings:
 
     @property
     def most_directions(self) -> int:
-        """The most directions the run can have (their ids are 0 to this): the first set and,
+        """The most directions the run can have (ids 0 to this less one): the first set and,
         when it refines, its budget."""
         refined = self.budget if self.refine_tolerance_mm > 0 else 0
         return self.directions + self.midline_directions + refined
