@@ -126,6 +126,10 @@ def _write(folder: Path, info: dict) -> Path:
     figures = _figures(folder, listed)
     if figures:
         body.append('<section id="figures"><h2>Figures</h2>' + "".join(figures) + "</section>")
+    elif info.get("figures") is False:  # a run made with --no-figures
+        body.append('<section id="figures"><h2>Figures</h2><p>This run was made without its '
+                    "figures (<code>--no-figures</code>): the same command without that flag "
+                    "draws them from the recorded movements.</p></section>")
     meshes = _meshes(folder, listed)
     if meshes:
         endpoints = folder / "endpoints.csv"
