@@ -437,7 +437,7 @@ def test_the_viewer_and_style_ship_as_package_data(report):
         assert text.count(asset) == 1
 
 
-def test_a_run_without_figures_says_so_and_how_to_draw_them(result, tmp_path):
+def test_a_run_without_figures_says_so_and_how_to_draw_them(report, tmp_path):
     """A folder of `envelope run --no-figures` (its manifest says ``"figures": false``): the
     page says the figures were left out and how to draw them, and embeds no image."""
     out = tmp_path / "bare"
@@ -446,7 +446,7 @@ def test_a_run_without_figures_says_so_and_how_to_draw_them(result, tmp_path):
                  "--duration", "0.2", "--workers", "1", "--no-figures", "--out", str(out)]) == 0
     text = write_html(out).read_text(encoding="utf-8")
     assert "<img" not in text and "without its figures (<code>--no-figures</code>)" in text
-    assert "--no-figures" not in write_html(result).read_text(encoding="utf-8")
+    assert "--no-figures" not in report.read_text(encoding="utf-8")  # a figured run's
 
 
 def test_a_border_folder_shows_its_movements_angles_and_the_replay(jaw, border_movements,
