@@ -60,16 +60,20 @@ def _finite(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
+def _direction_id(obj, key: str) -> int | None:
+    """The direction id of a parsed record line of run ``key`` (an integer), else None."""
+    i = obj.get("direction_id") if isinstance(obj, dict) and obj.get("run_key") == key else None
+    return i if isinstance(i, int) and not isinstance(i, bool) else None
+
+
 def _movement(obj, key: str, dirs: np.ndarray) -> dict | None:
     """The movement a parsed record line holds when it is one of run ``key`` (directions
     ``dirs``): a direction id in range whose direction is the line's, a known status, a
     message, and a finite stopping point where the hull uses it. None otherwise."""
-    if not isinstance(obj, dict) or obj.get("run_key") != key:
+    i = _direction_id(obj, key)
+    if i is None or not 0 <= i < len(dirs):
         return None
     row = {k: v for k, v in obj.items() if k != "run_key"}
-    i = row.get("direction_id")
-    if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(dirs):
-        return None
     u = [row.get(f"direction_{c}") for c in "xyz"]
     if not all(_finite(x) for x in u) or np.abs(np.subtract(u, dirs[i])).max() > 1e-9:
         return None  # another refinement's direction under this id
@@ -78,13 +82,6 @@ def _movement(obj, key: str, dirs: np.ndarray) -> dict | None:
     if is_valid(row) and not all(_finite(row.get(f)) for f in POINT_FIELDS):
         return None
     return row
-
-
-def _later(obj, key: str, asked: int, most: int) -> bool:
-    """Whether a parsed record line is of run ``key`` toward a direction id from ``asked`` up
-    to ``most``: one that only a later refinement round asks for."""
-    i = obj.get("direction_id") if isinstance(obj, dict) and obj.get("run_key") == key else None
-    return isinstance(i, int) and not isinstance(i, bool) and asked <= i < most
 
 
 def read_record(out: Path, key: str, dirs: np.ndarray, most: int | None = None) -> Record:
@@ -97,7 +94,8 @@ def read_record(out: Path, key: str, dirs: np.ndarray, most: int | None = None) 
     finished = set()
     most = len(dirs) if most is None else most
     for _, obj in json_lines(Path(out) / MOVEMENTS_FILE):
-        if _later(obj, key, len(dirs), most):
+        i = _direction_id(obj, key)
+        if i is not None and len(dirs) <= i < most:  # a later refinement round's direction
             record.later += 1
             continue
         row = _movement(obj, key, dirs)

@@ -8,6 +8,7 @@ clinician would, and write every output with the manifest that made it.
 from __future__ import annotations
 
 from collections import Counter
+from concurrent.futures import Future
 from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
@@ -184,16 +185,13 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
         files += write_csv(out / CONVERGENCE_FILE, pd.DataFrame(rounds))
         write_json(out / "config.json", cfg.raw)
         if early:
-            list(results(rendering + drawing))  # every figure drawn (or the workers stopped)
+            list(results(rendering))  # every border figure drawn (or the workers stopped)
             for (_, _, stem), future in zip(bjobs, rendering):
                 bfiles += write_rendered(stem, future.result())
-            for future in drawing:
-                files += future.result()
         else:
             for make, args, stem in bjobs:
                 bfiles += save(make(*args), stem)
-            for job in jobs:
-                files += draw(*job)
+        files += drawn(jobs, drawing)
         files += [out / "envelope.stl", out / "config.json", *bfiles]
         return manifest.write(out, "run", owner.key, {
             "config": cfg.path, "config_name": cfg.name, "config_label": cfg.label,
@@ -246,6 +244,16 @@ class _Spread:
 def draw(plot: Callable, args: tuple) -> list[Path]:
     """``plot(*args)``: one figure of a result, drawn on a worker; the files it wrote."""
     return plot(*args)
+
+
+def drawn(jobs: list[tuple], futures: list[Future]) -> list[Path]:
+    """The files of the figure ``jobs`` (:func:`draw`'s arguments): collected from their
+    ``futures`` where they were submitted to the pool (each drawn, or the workers stopped),
+    drawn here one after the other where none were."""
+    if futures:
+        list(results(futures))
+        return [path for future in futures for path in future.result()]
+    return [path for job in jobs for path in draw(*job)]
 
 
 def rendered(make: Callable, args: tuple) -> tuple[bytes, bytes]:

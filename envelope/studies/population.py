@@ -40,8 +40,8 @@ from ..config.parameters import config_hash
 from ..explore import lock, manifest, ownership
 from ..explore.directions import first_directions
 from ..explore.record import MOVEMENTS_FILE, append_movement, is_valid, open_record
-from ..explore.run import (Shipped, has_pool, parallel_map, results, run_direction,
-                           stopped_on_error, submit)
+from ..explore.run import (Shipped, has_pool, parallel_map, run_direction, stopped_on_error,
+                           submit)
 from ..explore.settings import RunSettings, run_key
 from ..files import now, versions, write_json
 from ..files import open_record as open_record_file
@@ -51,7 +51,7 @@ from ..outputs import population_figures
 from ..outputs.stl import write_stl
 from ..outputs.tables import write_csv
 from . import compare
-from .envelope import RUNS, build_result, directions_words, run_subfolder
+from .envelope import RUNS, build_result, directions_words, drawn, run_subfolder
 from .envelope import draw as draw_figure
 from .sampling import Design, Factor, Vary, draw, factors, sample_config
 from .sensitivity import sensitivity_descriptions, sensitivity_table
@@ -431,10 +431,7 @@ def write_outputs(plan_: Plan, out: Path, status: dict[int, str],
         f"{plan_.base.name}: population of {len(envelopes)} samples"))]
     if pool:
         drawing += submit(draw_figure, late, pool)
-        list(results(drawing))  # every figure drawn (or the workers stopped)
-        files += [path for future in drawing for path in future.result()]
-    else:
-        files += [path for plot, args in early + late for path in plot(*args)]
+    files += drawn(early + late, drawing)
     write_json(out / "config.json", raw)
     files += [out / "config.json", out / POPULATION_FILE]
     counts = {k: int(np.nansum(table[f"movements_{k}"].to_numpy(dtype=float)))
