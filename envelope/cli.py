@@ -14,11 +14,13 @@ record) of the library are one line each.
 from __future__ import annotations
 
 import argparse
+import gc
 import logging
 import os
 import sys
 import traceback
 from pathlib import Path
+from typing import NoReturn
 
 from .analysis.hull import DEFAULT_ALPHA_MM
 from .api.checks import (ALPHA, DIRECTIONS, DISTANCE, DURATION, EXTRA_DIRECTIONS,
@@ -601,5 +603,15 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def entry() -> NoReturn:
+    """The ``envelope`` console script (and ``python -m envelope.cli``): :func:`main`, its
+    objects then frozen out of the garbage collector (:func:`gc.freeze`), so that the
+    interpreter's teardown frees them without searching them for cycles: 0.1 s instead of
+    0.5 s after a run. Exit handlers, flushing and the exit status are those of any exit."""
+    code = main()
+    gc.freeze()
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

@@ -4,3 +4,10 @@ intercuspal position) unless a name says otherwise. Inside the code the same fra
 
 #: the frame as result folders, tables and meshes record it
 FRAME = "skull: x anterior, y left, z superior; mm, displacement of the lower incisor from rest"
+
+#: the coordinate axes (of x, y, z) of each anatomical projection
+PLANES: dict[str, tuple[int, int]] = {
+    "sagittal": (0, 2),  # (x, z)
+    "frontal": (1, 2),  # (y, z)
+    "horizontal": (0, 1),  # (x, y)
+}

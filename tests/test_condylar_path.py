@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from envelope.analysis import clinical
+from envelope.analysis import condylar
 from envelope.outputs.movements import border_paths, muscle_lines, pose_matrix
 from envelope.outputs.tables import write_csv
 
@@ -23,36 +23,36 @@ def _line(direction, length_mm, n=200) -> np.ndarray:
 @pytest.mark.parametrize("angle", [0.0, 15.0, 33.0, 60.0])
 def test_a_straight_path_down_the_eminence_has_its_slope_as_inclination(angle):
     a = math.radians(angle)
-    chord = clinical.condylar_chord(_line((math.cos(a), 0.0, -math.sin(a)), 9.0))
+    chord = condylar.condylar_chord(_line((math.cos(a), 0.0, -math.sin(a)), 9.0))
     # the chord ends where the arc first reaches 5 mm: at most one sample (0.045 mm) beyond
     assert 5.0 <= np.linalg.norm(chord) <= 5.0 + 9.0 / 199 + 1e-12
-    got = clinical.path_angles_deg(chord, "left")
+    got = condylar.path_angles_deg(chord, "left")
     assert got["inclination"] == pytest.approx(angle, abs=1e-9)
     assert got["medial"] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_the_medial_angle_is_toward_the_midline_on_either_side():
     toward_right = _line((math.cos(0.2), -math.sin(0.2), 0.0), 6.0)  # -y: medial for the left
-    assert clinical.path_angles_deg(clinical.condylar_chord(toward_right), "left")["medial"] \
+    assert condylar.path_angles_deg(condylar.condylar_chord(toward_right), "left")["medial"] \
         == pytest.approx(math.degrees(0.2))
-    assert clinical.path_angles_deg(clinical.condylar_chord(toward_right), "right")["medial"] \
+    assert condylar.path_angles_deg(condylar.condylar_chord(toward_right), "right")["medial"] \
         == pytest.approx(-math.degrees(0.2))
 
 
 def test_only_the_first_stretch_counts_and_a_condyle_that_hardly_moved_has_no_angle():
     # 5 mm straight forward, then steeply down: the angle is the first stretch's (0 deg)
     bend = np.vstack([_line((1, 0, 0), 5.0, 101), 5 * np.eye(3)[0] + _line((0, 0, -1), 5.0)])
-    assert clinical.path_angles_deg(clinical.condylar_chord(bend), "left")["inclination"] \
+    assert condylar.path_angles_deg(condylar.condylar_chord(bend), "left")["inclination"] \
         == pytest.approx(0.0, abs=1e-9)
     short = _line((1, 0, -1), 3.0)  # shorter than 5 mm: its whole chord
-    assert np.allclose(clinical.condylar_chord(short), short[-1])
-    assert clinical.condylar_chord(_line((1, 0, -1), 0.9)) is None  # below 1 mm
-    assert all(map(math.isnan, clinical.path_angles_deg(None, "left").values()))
+    assert np.allclose(condylar.condylar_chord(short), short[-1])
+    assert condylar.condylar_chord(_line((1, 0, -1), 0.9)) is None  # below 1 mm
+    assert all(map(math.isnan, condylar.path_angles_deg(None, "left").values()))
 
 
 def test_the_2001_jaw_s_condyles_mirror_each_other(border_movements):
-    values = clinical.condylar_measures(border_movements)
-    assert set(values) == set(clinical.CONDYLAR_MEASURES)
+    values = condylar.condylar_measures(border_movements)
+    assert set(values) == set(condylar.CONDYLAR_MEASURES)
     # a left-right symmetric jaw: the sides agree (measured 0.05 deg apart in protrusion, the
     # LP's tie-breaks; 1e-11 in laterotrusion, mirror movements)
     assert values["condylar_inclination_left_deg"] == pytest.approx(

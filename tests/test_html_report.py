@@ -451,7 +451,7 @@ def test_a_run_without_figures_says_so_and_how_to_draw_them(report, tmp_path):
 
 def test_a_border_folder_shows_its_movements_angles_and_the_replay(jaw, border_movements,
                                                                    tmp_path):
-    from envelope.analysis.clinical import condylar_measures
+    from envelope.analysis.condylar import condylar_measures
     from envelope.outputs.movements import border_files
 
     out = tmp_path / "border"

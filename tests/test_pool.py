@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from envelope.explore import run
@@ -71,6 +72,62 @@ def test_imports_stay_light(module, absent):
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
                          text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+#: what a worker that only moves and draws must not import (a second each: the meshes'
+#: trimesh and scipy.spatial, the tables' pandas, the studies)
+HEAVY = ("pandas", "trimesh", "scipy.spatial", "scipy.optimize", "envelope.analysis.hull",
+         "envelope.studies", "envelope.api")
+
+
+def test_a_drawing_worker_imports_no_mesh_or_table_code():
+    """What a run's workers import before their first job: the movements' code and the figure
+    modules (studies.envelope.DRAWING)."""
+    from envelope.studies.envelope import DRAWING
+
+    code = ("import importlib, sys; [importlib.import_module(m) for m in sys.argv[1:]]; "
+            f"print([m for m in {HEAVY!r} if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code, "envelope.explore.run", *DRAWING],
+                         cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+def test_a_worker_draws_the_posselt_figure_from_its_parts_without_mesh_or_table_code(tmp_path):
+    """The Posselt and gothic-arch figures of a run are drawn on a worker from parts made in
+    the run's process (outlines, section, band, landmarks): unpickled and drawn in a fresh
+    process, they import none of :data:`HEAVY` and give the bytes plot_posselt and
+    plot_gothic_arch give."""
+    import pickle
+
+    import pandas as pd
+
+    from envelope.analysis.hull import HullMethod, envelope_mesh
+    from envelope.outputs import projection_figures as pf
+
+    rng = np.random.default_rng(3)
+    pts = rng.normal(size=(300, 3)) * [6.0, 4.0, 12.0] - [0.0, 0.0, 15.0]
+    mesh = envelope_mesh(pts, HullMethod.ALPHA)
+    band = {5: envelope_mesh(pts * 0.9, HullMethod.ALPHA), 95: mesh}
+    marks = pd.DataFrame({"landmark": ["intercuspal_position", "maximum_opening", "edge_to_edge"],
+                          "incisor_x_mm": [0.0, 5.0, np.nan], "incisor_y_mm": [0.0, 0.0, 0.0],
+                          "incisor_z_mm": [0.0, -40.0, -2.0]})
+    parts = [(pf.draw_posselt, pf.posselt_parts(pts, mesh, tmp_path / "worker" / "posselt",
+                                                "parts", None, pts[:3], marks, band)),
+             (pf.draw_gothic_arch, pf.gothic_arch_parts(pts[pts[:, 2] > -15], marks,
+                                                        tmp_path / "worker" / "gothic", "arch"))]
+    (tmp_path / "parts.pkl").write_bytes(pickle.dumps(parts))
+    code = ("import pickle, sys; from envelope.outputs.style import draw; "
+            "[draw(*job) for job in pickle.loads(open(sys.argv[1], 'rb').read())]; "
+            f"print([m for m in {HEAVY!r} if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "parts.pkl")], cwd=ROOT,
+                         capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+    here = (pf.plot_posselt(pts, mesh, tmp_path / "here" / "posselt", "parts", None, pts[:3],
+                            marks, band)
+            + pf.plot_gothic_arch(pts[pts[:, 2] > -15], marks, tmp_path / "here" / "gothic",
+                                  "arch"))
+    for path in here:
+        assert path.read_bytes() == (tmp_path / "worker" / path.name).read_bytes(), path.name
 
 
 def test_the_public_api_is_there_on_first_use():

@@ -26,6 +26,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull, Delaunay, QhullError
 
+from ..frame import PLANES
+
 __all__ = [
     "HullMethod",
     "envelope_mesh",
@@ -53,12 +55,6 @@ DEFAULT_ALPHA_MM = 12.0
 #: Default 2-D alpha (mm) for :func:`projection_outline`.
 OUTLINE_ALPHA_MM = 8.0
 
-#: the coordinate axes (of x, y, z) of each projection
-PLANES: dict[str, tuple[int, int]] = {
-    "sagittal": (0, 2),  # (x, z)
-    "frontal": (1, 2),  # (y, z)
-    "horizontal": (0, 1),  # (x, y)
-}
 
 # Face k of a tetrahedron is the one opposite vertex k (scipy convention for
 # ``Delaunay.neighbors``).
@@ -478,7 +474,7 @@ def midsagittal_section(mesh: trimesh.Trimesh) -> np.ndarray | None:
     section = mesh.section(plane_origin=(0.0, 0.0, 0.0), plane_normal=(0.0, 1.0, 0.0))
     if section is None:
         return None
-    loops = [section.vertices[e.points][:, [0, 2]] for e in section.entities]
+    loops = [np.asarray(section.vertices)[e.points][:, [0, 2]] for e in section.entities]
     return max(loops, key=len) if loops else None
 
 

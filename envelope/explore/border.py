@@ -11,7 +11,7 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from ..analysis.clinical import movement_path_angles
+from ..analysis.condylar import movement_path_angles
 from ..analysis.determinants import movement_limits
 from ..analysis.statics import movement_holding
 from ..model.dynamics import Kernel

@@ -9,6 +9,7 @@ ones are tried again); a different key is refused. Only this module knows about 
 from __future__ import annotations
 
 import functools
+import gc
 import importlib
 import itertools
 import logging
@@ -282,6 +283,10 @@ def _imported(modules: tuple[str, ...]) -> None:
 
 def _jaw_loaded(raw: Shipped, path: str) -> None:
     prepare(worker_model(raw, path))
+    # what the worker holds from now to its end (modules, the compiled model) is left out of
+    # the garbage collector's passes: its exit frees it in 0.1 s instead of 0.5 s (the run's
+    # end waits for its workers' exit)
+    gc.freeze()
 
 
 def parallel_map(fn: Callable, jobs: list[tuple], workers: int, backend: str,

@@ -7,8 +7,8 @@ from __future__ import annotations
 import re
 
 from ..analysis.bite import FORCE_MEASURES
-from ..analysis.clinical import (CONDYLAR_DESCRIPTIONS, MEASURE_DESCRIPTIONS,
-                                 PATH_ANGLE_DESCRIPTIONS)
+from ..analysis.clinical import MEASURE_DESCRIPTIONS
+from ..analysis.condylar import CONDYLAR_DESCRIPTIONS, PATH_ANGLE_DESCRIPTIONS
 from ..analysis.determinants import LIMIT_DESCRIPTIONS, METRIC_DESCRIPTIONS
 
 

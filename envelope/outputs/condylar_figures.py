@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..analysis import clinical
+from ..analysis import condylar
 from ..control.movement import Trajectory
 
 if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn
@@ -24,7 +24,7 @@ def _path(m: Trajectory, k: int) -> np.ndarray:
 
 
 def _chord(ax, path: np.ndarray, i: int, j: int, colour: str) -> None:
-    chord = clinical.condylar_chord(path)
+    chord = condylar.condylar_chord(path)
     if chord is not None:
         ax.plot([path[0, i], path[0, i] + chord[i]], [path[0, j], path[0, j] + chord[j]],
                 color=colour, lw=3, alpha=0.35, solid_capstyle="round")
@@ -37,10 +37,10 @@ def _angle(value: float) -> str:
 def condylar_figure(movements: dict[str, Trajectory], title: str) -> Figure:
     """Left: the condyles' paths in protrusion, sagittal view (x anterior, z superior);
     right: in laterotrusion to either side, from above (x anterior, y left); the measured
-    angles (:data:`envelope.analysis.clinical.CONDYLAR_MEASURES`) in the legends."""
+    angles (:data:`envelope.analysis.condylar.CONDYLAR_MEASURES`) in the legends."""
     from matplotlib.figure import Figure
 
-    values = clinical.condylar_measures(movements)
+    values = condylar.condylar_measures(movements)
     fig = Figure(figsize=(11, 4.6), layout="constrained")
     sagittal, above = fig.subplots(1, 2)
     protrusion = movements.get("protrusion")
@@ -76,6 +76,6 @@ def condylar_figure(movements: dict[str, Trajectory], title: str) -> Figure:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="best")
     fig.suptitle(f"{title}\nangles over the chord of each path's first "
-                 f"{clinical.CONDYLAR_PATH_MM:g} mm (thick line); + the intercuspal position",
+                 f"{condylar.CONDYLAR_PATH_MM:g} mm (thick line); + the intercuspal position",
                  fontsize=10)
     return fig

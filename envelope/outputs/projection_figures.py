@@ -1,19 +1,28 @@
 """Posselt's figures of an envelope: the sagittal, frontal and horizontal projections side by
 side (with the midsagittal section, the landmarks and the extents) and the gothic arch, in mm
 in the skull frame (x anterior, y left, z superior; displacements of the lower incisor from
-the intercuspal position)."""
+the intercuspal position).
+
+The figures of a run are drawn on its workers from plain arrays: ``draw_posselt`` and
+``draw_gothic_arch`` need numpy and matplotlib only, and ``posselt_parts`` and
+``gothic_arch_parts`` make what they draw (outlines, sections) from the meshes where the run
+holds them, importing the hull code there (:func:`plot_posselt` and :func:`plot_gothic_arch`
+do both)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
-from ..analysis.hull import (OUTLINE_ALPHA_MM, PLANES, HullMethod, metrics, midsagittal_section,
-                             projection_outline)
 from ..files import make_folder
+from ..frame import PLANES
 from .style import save
+
+if TYPE_CHECKING:  # the meshes are built in the driver; the figures are drawn from arrays
+    import trimesh
 
 
 #: the axis labels of each projection, one wording for every figure
@@ -108,21 +117,25 @@ _PANEL_LANDMARKS = {
 }
 
 
-def _mark_landmarks(ax, landmarks, plane: str) -> None:
-    """Posselt's landmarks on a panel: a black dot and its short label."""
+def landmark_points(landmarks) -> dict[str, np.ndarray] | None:
+    """The landmarks of a ``landmarks.csv`` table as {landmark: incisor (x, y, z) [mm]}, those
+    a point defines (finite); None for no table."""
     if landmarks is None:
-        return
+        return None
+    xyz = landmarks[["incisor_x_mm", "incisor_y_mm", "incisor_z_mm"]].to_numpy(float)
+    return {name: p for name, p in zip(landmarks["landmark"], xyz) if np.all(np.isfinite(p))}
+
+
+def _mark_landmarks(ax, landmarks: dict[str, np.ndarray] | None, plane: str) -> None:
+    """Posselt's landmarks (:func:`landmark_points`) on a panel: a black dot and its short
+    label."""
     i, j = PLANES[plane]
-    rows = landmarks.set_index("landmark")
     for name in _PANEL_LANDMARKS[plane]:
-        if name not in rows.index:
-            continue
-        xyz = rows.loc[name, ["incisor_x_mm", "incisor_y_mm", "incisor_z_mm"]].to_numpy(float)
-        if not np.all(np.isfinite(xyz)):
-            continue
-        ax.plot([xyz[i]], [xyz[j]], "o", color="k", ms=4, zorder=5)
-        ax.annotate(LANDMARK_LABELS[name], (xyz[i], xyz[j]), textcoords="offset points",
-                    xytext=(4, 4), fontsize=8, zorder=6)
+        if landmarks and name in landmarks:
+            xyz = landmarks[name]
+            ax.plot([xyz[i]], [xyz[j]], "o", color="k", ms=4, zorder=5)
+            ax.annotate(LANDMARK_LABELS[name], (xyz[i], xyz[j]), textcoords="offset points",
+                        xytext=(4, 4), fontsize=8, zorder=6)
 
 
 def projection_panels(height_in: float = 5.6):
@@ -176,12 +189,13 @@ def plot_posselt(
     subject's left on the right, z up) and horizontal (x anterior to the right,
     y left up). Each shows the stopping points (mm), those of movements still moving at the
     end (``unsettled_mm``, crosses: left out of the hull unless asked for), the outline of
-    the mesh's projection (via :func:`projection_outline` of the mesh vertices; convex for
-    a convex mesh, otherwise an alpha outline with the mesh's alpha), on the sagittal panel
-    the midsagittal section (:func:`midsagittal_section`: Posselt's figure), the intercuspal position and
-    Posselt's ``landmarks`` (a ``landmarks.csv`` table, :data:`LANDMARK_LABELS`) and, with
-    ``band`` ({5: mesh, 95: mesh}, the percentile reach of jaws drawn within the stated
-    ranges), the band between them: the 95th percentile's outline shaded, both outlines
+    the mesh's projection (:func:`envelope.analysis.hull.projection_outline` of the mesh
+    vertices; convex for a convex mesh, otherwise an alpha outline with the mesh's alpha), on
+    the sagittal panel the midsagittal section
+    (:func:`envelope.analysis.hull.midsagittal_section`: Posselt's figure), the intercuspal
+    position and Posselt's ``landmarks`` (a ``landmarks.csv`` table, :data:`LANDMARK_LABELS`)
+    and, with ``band`` ({5: mesh, 95: mesh}, the percentile reach of jaws drawn within the
+    stated ranges), the band between them: the 95th percentile's outline shaded, both outlines
     drawn. The box beside the panels (:func:`measures_box`) leads with the clinical measures
     of ``extents`` (a metrics.csv row; the hull's extents of ``mesh`` when ``None``), of the
     border movements (``border``, their metrics.csv row) and the band's percentiles, then the
@@ -192,48 +206,90 @@ def plot_posselt(
     list[Path]
         ``[path_stem.png, path_stem.svg]``.
     """
+    return draw_posselt(*posselt_parts(points_mm, mesh, path_stem, title, extents,
+                                       unsettled_mm, landmarks, band, border))
 
-    pts = np.asarray(points_mm, dtype=float).reshape(-1, 3)
-    loose = np.zeros((0, 3)) if unsettled_mm is None else np.asarray(
-        unsettled_mm, dtype=float).reshape(-1, 3)
-    path_stem = Path(path_stem)
-    make_folder(path_stem.parent)
-    if extents is None:
-        extents = metrics(mesh)
+
+@dataclass(frozen=True)
+class ProjectionLines:
+    """What the Posselt figure draws of an envelope mesh, in mm: its outline on each plane
+    (planes where the projection is flat have none), on the sagittal panel its midsagittal
+    section (None where y = 0 misses it), and the band's outlines {percentile: {plane:
+    outline}}."""
+
+    outline: dict[str, np.ndarray]
+    section: np.ndarray | None
+    band: dict[int, dict[str, np.ndarray]]
+
+
+def posselt_parts(points_mm, mesh, path_stem, title, extents=None, unsettled_mm=None,
+                  landmarks=None, band=None, border=None) -> tuple:
+    """:func:`draw_posselt`'s arguments for :func:`plot_posselt`'s: the outlines and the
+    section of the meshes and the extents computed here, the landmarks as points, so that
+    what draws them imports only numpy and matplotlib (a run's workers, which then need no
+    mesh and table code)."""
+    from ..analysis.hull import OUTLINE_ALPHA_MM, HullMethod, metrics, midsagittal_section
 
     is_convex = mesh.metadata.get("method") == HullMethod.CONVEX.value or mesh.metadata.get(
         "convex_fallback", False
     )
-    outline_alpha = None if is_convex else mesh.metadata.get("alpha_mm") or OUTLINE_ALPHA_MM
+    lines = ProjectionLines(
+        _outlines(mesh, None if is_convex else mesh.metadata.get("alpha_mm") or OUTLINE_ALPHA_MM),
+        midsagittal_section(mesh),
+        {p: _outlines(m, m.metadata.get("alpha_mm") or OUTLINE_ALPHA_MM)
+         for p, m in sorted((band or {}).items())})
+    loose = np.zeros((0, 3)) if unsettled_mm is None else unsettled_mm
+    return (np.asarray(points_mm, dtype=float).reshape(-1, 3),
+            np.asarray(loose, dtype=float).reshape(-1, 3), lines, Path(path_stem), title,
+            metrics(mesh) if extents is None else extents, landmark_points(landmarks), border)
 
+
+def _outlines(mesh, alpha_mm: float | None) -> dict[str, np.ndarray]:
+    """The outline of the mesh vertices' projection on each plane where it is not flat."""
+    from ..analysis.hull import projection_outline
+
+    out = {}
+    for plane in PLANES:
+        try:
+            out[plane] = projection_outline(np.asarray(mesh.vertices), plane, alpha_mm=alpha_mm)
+        except ValueError:  # degenerate projection (e.g. flat mesh): no outline
+            pass
+    return out
+
+
+def draw_posselt(points_mm: np.ndarray, unsettled_mm: np.ndarray, lines: ProjectionLines,
+                 path_stem: Path, title: str, extents: dict,
+                 landmarks: dict[str, np.ndarray] | None, border: dict | None) -> list[Path]:
+    """The Posselt figure of :func:`plot_posselt` from its parts (:func:`posselt_parts`):
+    stopping points and unsettled points (n, 3) [mm], the lines, the extents and border rows,
+    the landmarks' points; saved as ``path_stem``.png and .svg."""
+    make_folder(path_stem.parent)
     fig, axes = projection_panels()
     for plane, ax in axes.items():
         i, j = PLANES[plane]
-        if len(pts):
-            ax.scatter(pts[:, i], pts[:, j], s=6, c="tab:blue", alpha=0.5,
-                       linewidths=0, label="stopping points", rasterized=len(pts) > 2000)
-        if len(loose):
-            ax.scatter(loose[:, i], loose[:, j], s=14, c="tab:orange", marker="x",
-                       linewidths=0.8, label="not settled (not in the hull)")
-        _draw_band(ax, band or {}, plane)
-        try:
-            outline = projection_outline(np.asarray(mesh.vertices), plane, alpha_mm=outline_alpha)
+        if len(points_mm):
+            ax.scatter(points_mm[:, i], points_mm[:, j], s=6, c="tab:blue", alpha=0.5,
+                       linewidths=0, label="stopping points", rasterized=len(points_mm) > 2000)
+        if len(unsettled_mm):
+            ax.scatter(unsettled_mm[:, i], unsettled_mm[:, j], s=14, c="tab:orange",
+                       marker="x", linewidths=0.8, label="not settled (not in the hull)")
+        _draw_band(ax, lines.band, plane)
+        if plane in lines.outline:
+            outline = lines.outline[plane]
             ax.plot(outline[:, 0], outline[:, 1], color="tab:red", lw=1.5, label="envelope outline")
-        except ValueError:
-            pass  # degenerate projection (e.g. flat mesh): draw points only
-        if plane == "sagittal" and (cut := midsagittal_section(mesh)) is not None:
-            ax.plot(cut[:, 0], cut[:, 1], color="0.15", lw=1.2, ls="--",
+        if plane == "sagittal" and lines.section is not None:
+            ax.plot(lines.section[:, 0], lines.section[:, 1], color="0.15", lw=1.2, ls="--",
                     label="midsagittal section (y = 0)")
         _mark_landmarks(ax, landmarks, plane)
     finish_projections(fig, axes, title)
 
-    lines = measures_box(extents, border)
+    box = measures_box(extents, border)
     if landmarks is not None:
-        lines += ["", *(f"{short}: {name.replace('_', ' ')}"
-                        for name, short in LANDMARK_LABELS.items())]
-    if lines:
+        box += ["", *(f"{short}: {name.replace('_', ' ')}"
+                      for name, short in LANDMARK_LABELS.items())]
+    if box:
         axes["horizontal"].text(
-            1.02, 1.0, "\n".join(lines), transform=axes["horizontal"].transAxes, fontsize=9,
+            1.02, 1.0, "\n".join(box), transform=axes["horizontal"].transAxes, fontsize=9,
             va="top", ha="left", family="monospace",
             bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.85, "edgecolor": "0.6"},
         )
@@ -245,14 +301,12 @@ _BAND_STYLES = {5: (":", "p05 reach of the jaws within the stated ranges"),
                 95: ("--", "p95 reach of the jaws within the stated ranges")}
 
 
-def _draw_band(ax, band: dict, plane: str) -> None:
+def _draw_band(ax, band: dict[int, dict[str, np.ndarray]], plane: str) -> None:
     """The outlines of the band's percentile hulls on a panel, the outer one shaded."""
-    for p, mesh in sorted(band.items()):
-        try:
-            line = projection_outline(np.asarray(mesh.vertices), plane,
-                                      mesh.metadata.get("alpha_mm") or OUTLINE_ALPHA_MM)
-        except ValueError:  # a flat projection: nothing to draw
+    for p, outlines in sorted(band.items()):
+        if plane not in outlines:  # a flat projection: nothing to draw
             continue
+        line = outlines[plane]
         style, label = _BAND_STYLES.get(p, ("-.", f"p{p:02d} reach"))
         if p == max(band):
             ax.fill(line[:, 0], line[:, 1], color="tab:purple", alpha=0.10, lw=0,
@@ -265,21 +319,39 @@ def plot_gothic_arch(contact_mm: np.ndarray, landmarks, path_stem: Path,
     """The horizontal tracing at tooth level (the gothic arch), PNG (150 dpi) and SVG: the
     points with the teeth in contact (mm, x anterior to the right, y left up), their outline
     and the landmarks of its corners (retruded contact, protrusion, both laterotrusions)."""
-    from matplotlib.figure import Figure
+    return draw_gothic_arch(*gothic_arch_parts(contact_mm, landmarks, path_stem, title))
+
+
+def gothic_arch_parts(contact_mm, landmarks, path_stem, title) -> tuple:
+    """:func:`draw_gothic_arch`'s arguments for :func:`plot_gothic_arch`'s: the outline of the
+    points in contact (None for fewer than three distinct ones) and the landmarks' points
+    computed here (as :func:`posselt_parts`)."""
+    from ..analysis.hull import projection_outline
 
     pts = np.asarray(contact_mm, dtype=float).reshape(-1, 3)
-    path_stem = Path(path_stem)
-    fig = Figure(figsize=(6.5, 6.0), layout="constrained")
-    ax = fig.subplots()
-    if len(pts):
-        ax.scatter(pts[:, 0], pts[:, 1], s=5, c="tab:blue", alpha=0.4, linewidths=0,
-                   label="points with the teeth in contact", rasterized=len(pts) > 2000)
     try:
         outline = projection_outline(pts, "horizontal", alpha_mm=None)
+    except ValueError:  # fewer than three distinct points in contact: draw what there is
+        outline = None
+    return pts, outline, landmark_points(landmarks), Path(path_stem), title
+
+
+def draw_gothic_arch(contact_mm: np.ndarray, outline: np.ndarray | None,
+                     landmarks: dict[str, np.ndarray] | None, path_stem: Path,
+                     title: str) -> list[Path]:
+    """The gothic-arch figure of :func:`plot_gothic_arch` from its parts
+    (:func:`gothic_arch_parts`)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.5, 6.0), layout="constrained")
+    ax = fig.subplots()
+    if len(contact_mm):
+        ax.scatter(contact_mm[:, 0], contact_mm[:, 1], s=5, c="tab:blue", alpha=0.4,
+                   linewidths=0, label="points with the teeth in contact",
+                   rasterized=len(contact_mm) > 2000)
+    if outline is not None:
         ax.plot(outline[:, 0], outline[:, 1], color="tab:red", lw=1.5,
                 label="tooth-contact border")
-    except ValueError:
-        pass  # fewer than three distinct points in contact: draw what there is
     _mark_landmarks(ax, landmarks, "horizontal")
     _label_projection(ax, "horizontal")
     ax.legend(loc="upper left", fontsize=8)

@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from ..analysis.clinical import CONDYLAR_MEASURES, XYZ
+from ..analysis.clinical import XYZ
+from ..analysis.condylar import CONDYLAR_MEASURES
 from ..explore import lock, manifest
 from ..files import read_json, write_text
 from . import anatomy

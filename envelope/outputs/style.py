@@ -7,7 +7,7 @@ from __future__ import annotations
 import io
 import zlib
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 from ..config.schema import MUSCLE_GROUPS
 from ..files import write_bytes
@@ -104,6 +104,19 @@ def render(fig: Figure) -> tuple[bytes, bytes]:
         fig.set_layout_engine(None)
         fig.savefig(svg, format="svg", metadata={"Date": None})
     return png.getvalue(), svg.getvalue()
+
+
+def rendered(make: Callable, args: tuple) -> tuple[bytes, bytes]:
+    """The PNG and SVG of the figure ``make(*args)`` (:func:`render`): drawn on a run's worker,
+    written by the run once its movements are recorded."""
+    return render(make(*args))
+
+
+def draw(plot: Callable, args: tuple) -> list[Path]:
+    """``plot(*args)``: one figure of a result drawn and saved (on a worker); the files it
+    wrote. A run's workers import this module and the figure modules, which need only numpy
+    and matplotlib (:data:`envelope.studies.envelope.DRAWING`)."""
+    return plot(*args)
 
 
 def write_rendered(stem: Path, rendered: tuple[bytes, bytes]) -> list[Path]:

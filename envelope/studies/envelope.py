@@ -18,6 +18,7 @@ import pandas as pd
 
 from ..analysis import clinical, hull
 from ..analysis.bite import force_measures
+from ..analysis.condylar import condylar_measures
 from ..analysis.determinants import border_limits
 from ..config.parameters import JawConfig
 from ..explore import lock, manifest, ownership
@@ -32,8 +33,9 @@ from ..files import now, read_json, versions, write_bytes, write_json
 from ..frame import FRAME
 from ..model.jaw import JawModel
 from ..outputs.movements import border_figures, border_files
-from ..outputs.projection_figures import plot_gothic_arch, plot_posselt
-from ..outputs.style import render, save, write_rendered
+from ..outputs.projection_figures import (draw_gothic_arch, draw_posselt, gothic_arch_parts,
+                                          posselt_parts)
+from ..outputs.style import draw, rendered, save, write_rendered
 from ..outputs.stl import write_stl
 from ..outputs.tables import write_csv
 
@@ -53,10 +55,13 @@ CONVERGENCE_FILE = "convergence.csv"
 #: sweeps and populations keep each config's envelope in ``runs/<first 12 hex of its hash>``
 RUNS = "runs"
 HASH_DIGITS = 12
-#: what the workers of a run that draws import while this process runs the border movements
-#: (besides this module): matplotlib and the backends of the PNG and the SVG, which the
-#: figure modules import only where a figure is drawn
-DRAWING = ("matplotlib.figure", "matplotlib.backends.backend_agg",
+#: what the workers of a run that draws import while this process runs the border movements:
+#: the figure modules (numpy and matplotlib only: the hull's outlines and the tables are made
+#: here), matplotlib and the backends of the PNG and the SVG, which the figure modules
+#: import only where a figure is drawn
+DRAWING = ("envelope.outputs.style", "envelope.outputs.movement_figures",
+           "envelope.outputs.condylar_figures", "envelope.outputs.projection_figures",
+           "matplotlib.figure", "matplotlib.backends.backend_agg",
            "matplotlib.backends.backend_svg")
 
 
@@ -117,7 +122,7 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
         primary, primary_method = hulls[0][0], hull.HullMethod(hulls[0][1])
         early = figures and pooled
         if pooled:  # the workers import the movements' (and figures') code meanwhile
-            start_workers(workers, (__name__, *DRAWING) if early else ())
+            start_workers(workers, DRAWING if early else ())
         jaw = JawModel(cfg)
         movements = run_border(jaw, settings.goal_distance_mm, compiled=(
             lambda: load_model(cfg.raw, cfg.path, workers)) if pooled else None)
@@ -129,7 +134,7 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
         spread = _Spread(rendering, [(make, args) for make, args, _ in bjobs] if early else [],
                          len(first_directions(settings)), workers, progress)
         force = {**force_measures(jaw, movements["opening"], edge[1]),
-                 **clinical.condylar_measures(movements)}
+                 **condylar_measures(movements)}
         border_row = {"source": "border_movements", **border_extents(btable),
                       **clinical.measures(border_points, edge[1]), **force,
                       **border_limits_of(btable)}
@@ -162,15 +167,17 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
                            for k, row in enumerate(metric_rows)]
         marks = clinical.landmarks(stops, edge)
         unsettled = points_of([r for r in rows if is_valid(r) and not is_settled(r)])
-        jobs = [(plot_posselt, (points, meshes[primary], out / "posselt",
-                                f"{cfg.label}: {len(points)} stopping points, {primary} hull"
-                                + (f"; band: {uncertainty.samples} jaws over the stated "
-                                   "ranges" if uncertainty else ""),
-                                metric_rows[0], unsettled, marks,
-                                uncertainty.band if uncertainty else None, metric_rows[-1])),
-                (plot_gothic_arch, (clinical.in_contact(stops)[clinical.XYZ].to_numpy(), marks,
-                                    out / "gothic_arch",
-                                    f"{cfg.label}: tooth-contact border (gothic arch)"))
+        # their outlines and sections made here: the workers that draw them import no mesh code
+        jobs = [(draw_posselt, posselt_parts(
+                    points, meshes[primary], out / "posselt",
+                    f"{cfg.label}: {len(points)} stopping points, {primary} hull"
+                    + (f"; band: {uncertainty.samples} jaws over the stated ranges"
+                       if uncertainty else ""),
+                    metric_rows[0], unsettled, marks,
+                    uncertainty.band if uncertainty else None, metric_rows[-1])),
+                (draw_gothic_arch, gothic_arch_parts(
+                    clinical.in_contact(stops)[clinical.XYZ].to_numpy(), marks,
+                    out / "gothic_arch", f"{cfg.label}: tooth-contact border (gothic arch)"))
                 ] if figures else []
         drawing = submit(draw, jobs, workers) if early else []  # while this process writes on
         for name, mesh in meshes.items():
@@ -241,11 +248,6 @@ class _Spread:
         self.jobs = []
 
 
-def draw(plot: Callable, args: tuple) -> list[Path]:
-    """``plot(*args)``: one figure of a result, drawn on a worker; the files it wrote."""
-    return plot(*args)
-
-
 def drawn(jobs: list[tuple], futures: list[Future]) -> list[Path]:
     """The files of the figure ``jobs`` (:func:`draw`'s arguments): collected from their
     ``futures`` where they were submitted to the pool (each drawn, or the workers stopped),
@@ -254,12 +256,6 @@ def drawn(jobs: list[tuple], futures: list[Future]) -> list[Path]:
         list(results(futures))
         return [path for future in futures for path in future.result()]
     return [path for job in jobs for path in draw(*job)]
-
-
-def rendered(make: Callable, args: tuple) -> tuple[bytes, bytes]:
-    """The PNG and SVG of the figure ``make(*args)``, drawn on a worker (this process writes
-    them once the folder's movements are recorded)."""
-    return render(make(*args))
 
 
 def movement_counts(rows: list[dict]) -> dict[str, int]:

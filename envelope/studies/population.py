@@ -49,10 +49,10 @@ from ..frame import FRAME
 from ..model.jaw import JawModel
 from ..outputs import population_figures
 from ..outputs.stl import write_stl
+from ..outputs.style import draw as draw_figure
 from ..outputs.tables import write_csv
 from . import compare
 from .envelope import RUNS, build_result, directions_words, drawn, run_subfolder
-from .envelope import draw as draw_figure
 from .sampling import Design, Factor, Vary, draw, factors, sample_config
 from .sensitivity import sensitivity_descriptions, sensitivity_table
 from .sweep import RUN_COLUMNS
