@@ -143,8 +143,6 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
                                   edge[1])
         spread.submit_rest()
         endpoints = pd.DataFrame(rows).drop(columns="path_mm", errors="ignore")
-        files = [out / MOVEMENTS_FILE, out / RUN_KEY_FILE,
-                 *write_csv(out / "endpoints.csv", endpoints)]
         usable = hull_rows(rows, include_unsettled)
         points = points_of(usable)
         counts = movement_counts(rows)
@@ -157,6 +155,7 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
             try:
                 mesh = hull.envelope_mesh(cloud, hull.HullMethod(method), alpha_mm)
             except ValueError as exc:  # too few distinct points, or all in one plane
+                write_csv(out / "endpoints.csv", endpoints)
                 raise NoHullError(_no_hull(out, rows, len(cloud), exc)) from None
             meshes[name] = mesh
             metric_rows.append({"source": f"envelope_{name}", **hull.metrics(mesh),
@@ -180,6 +179,8 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
                     out / "gothic_arch", f"{cfg.label}: tooth-contact border (gothic arch)"))
                 ] if figures else []
         drawing = submit(draw, jobs, workers) if early else []  # while this process writes on
+        files = [out / MOVEMENTS_FILE, out / RUN_KEY_FILE,
+                 *write_csv(out / "endpoints.csv", endpoints)]
         for name, mesh in meshes.items():
             files.append(write_stl(mesh, out / f"envelope_{name}.stl"))
         write_bytes(out / "envelope.stl", (out / f"envelope_{primary}.stl").read_bytes())
