@@ -272,7 +272,8 @@ def load_model(raw: dict, path: str, workers: int) -> list[Future]:
     """Each of the pool's ``workers`` builds the model of the config ``raw`` (from ``path``)
     and loads its compiled movement loop (one control instant): called once this process has
     compiled it or loaded it from numba's cache, which the workers then load (on a cold cache
-    every process would compile it at once)."""
+    every process would compile it at once). Each then leaves what it holds out of the
+    garbage collector's passes (:func:`gc.freeze`: the model stays for the worker's life)."""
     return submit(_jaw_loaded, [(Shipped(raw), path)] * workers, workers)
 
 
