@@ -14,6 +14,7 @@ from envelope.analysis.hull import (
     envelope_mesh,
     metrics,
     projection_outline,
+    projection_outlines,
 )
 from envelope.outputs.projection_figures import plot_posselt
 
@@ -231,6 +232,18 @@ def test_projection_outline_concave_and_convex() -> None:
     assert sag[:, 0].max() == pytest.approx(40.0) and sag[:, 1].min() == pytest.approx(0.0)
     with pytest.raises(ValueError):
         projection_outline(pts, "coronal-ish")
+
+
+def test_the_outlines_of_a_flat_cloud_are_those_of_the_planes_it_is_not_flat_on() -> None:
+    """Points in the plane z = 0: an outline on the horizontal plane only, each plane's outline
+    the one projection_outline gives."""
+    pts = fibonacci_sphere(300) * [1.0, 1.0, 0.0]
+    for alpha in (None, 6.0):
+        outlines = projection_outlines(pts, alpha)
+        assert list(outlines) == ["horizontal"]
+        assert np.array_equal(outlines["horizontal"], projection_outline(pts, "horizontal", alpha))
+    assert list(projection_outlines(fibonacci_sphere(300))) == ["sagittal", "frontal",
+                                                                "horizontal"]
 
 
 def test_plot_posselt_writes_files(tmp_path: Path) -> None:

@@ -34,6 +34,7 @@ __all__ = [
     "metrics",
     "midsagittal_section",
     "projection_outline",
+    "projection_outlines",
 ]
 
 #: Growth factor applied to alpha when the alpha shape is not a valid closed
@@ -464,6 +465,19 @@ def projection_outline(
 
     hull = ConvexHull(pts)
     return _closed_ccw(pts[hull.vertices])
+
+
+def projection_outlines(points_mm: np.ndarray,
+                        alpha_mm: float | None = OUTLINE_ALPHA_MM) -> dict[str, np.ndarray]:
+    """{plane: :func:`projection_outline`} of the points on each anatomical plane where their
+    projection is not flat (a flat one, e.g. of a planar mesh, has no outline)."""
+    out = {}
+    for plane in PLANES:
+        try:
+            out[plane] = projection_outline(points_mm, plane, alpha_mm)
+        except ValueError:  # degenerate projection: no outline
+            pass
+    return out
 
 
 def midsagittal_section(mesh: trimesh.Trimesh) -> np.ndarray | None:

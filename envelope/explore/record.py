@@ -66,11 +66,11 @@ def _direction_id(obj, key: str) -> int | None:
     return i if isinstance(i, int) and not isinstance(i, bool) else None
 
 
-def _movement(obj, key: str, dirs: np.ndarray) -> dict | None:
-    """The movement a parsed record line holds when it is one of run ``key`` (directions
-    ``dirs``): a direction id in range whose direction is the line's, a known status, a
-    message, and a finite stopping point where the hull uses it. None otherwise."""
-    i = _direction_id(obj, key)
+def _movement(obj: dict, i: int | None, dirs: np.ndarray) -> dict | None:
+    """The movement a parsed record line of this run holds, ``i`` its direction id
+    (:func:`_direction_id`; None for a line of another run or without one): an id in range
+    of the directions ``dirs`` whose direction is the line's, a known status, a message, and a
+    finite stopping point where the hull uses it. None otherwise."""
     if i is None or not 0 <= i < len(dirs):
         return None
     row = {k: v for k, v in obj.items() if k != "run_key"}
@@ -98,7 +98,7 @@ def read_record(out: Path, key: str, dirs: np.ndarray, most: int | None = None) 
         if i is not None and len(dirs) <= i < most:  # a later refinement round's direction
             record.later += 1
             continue
-        row = _movement(obj, key, dirs)
+        row = _movement(obj, i, dirs)
         if row is None:
             record.skipped += 1
         elif row["direction_id"] in finished:

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from ..analysis.hull import projection_outline
+from ..analysis.hull import projection_outlines
 from .projection_figures import finish_projections, projection_panels
 from .style import save
 
@@ -20,12 +20,13 @@ def plot_overlay(names: list[str], meshes: list[trimesh.Trimesh],
     with its position and ``names``, as PNG and SVG."""
     labels = [f"#{i} {name}" for i, name in enumerate(names, 1)]
     fig, axes = projection_panels(5.8)
+    outlines = [projection_outlines(np.asarray(mesh.vertices), alpha)
+                for mesh, alpha in zip(meshes, outline_alphas)]
     for plane, ax in axes.items():
-        for k, (mesh, alpha, label) in enumerate(zip(meshes, outline_alphas, labels)):
-            try:
-                line = projection_outline(np.asarray(mesh.vertices), plane, alpha)
-            except ValueError:  # degenerate projection: nothing to draw
+        for k, (lines, label) in enumerate(zip(outlines, labels)):
+            if plane not in lines:  # degenerate projection: nothing to draw
                 continue
+            line = lines[plane]
             ax.plot(line[:, 0], line[:, 1], color=f"C{k % 10}", lw=1.8,
                     ls=("-", "--", ":", "-.")[k // 10 % 4], label=label)
     longest = max(len(label) for label in labels)  # ~130 characters fit in a row

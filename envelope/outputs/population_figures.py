@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import trimesh
 
-from ..analysis.hull import projection_outline
+from ..analysis.hull import projection_outlines
 from .projection_figures import finish_projections, projection_panels
 from .style import factor_words, metric_label, metric_words, save
 
@@ -96,14 +96,14 @@ def percentile_posselt(meshes: dict[int, trimesh.Trimesh], stem: Path,
     """Sagittal, frontal and horizontal outlines of the percentile hulls (5 %: dotted, the
     envelope 95 % of the samples reach; median: solid; 95 %: dashed)."""
     fig, axes = projection_panels()
+    outlines = {p: projection_outlines(np.asarray(mesh.vertices), mesh.metadata.get("alpha_mm"))
+                for p, mesh in meshes.items()}
     for plane, ax in axes.items():
-        for p, mesh in meshes.items():
+        for p, lines in outlines.items():
             colour, style = PERCENTILE_STYLES[p]
-            try:
-                line = projection_outline(np.asarray(mesh.vertices), plane,
-                                               mesh.metadata.get("alpha_mm"))
-            except ValueError:  # a flat projection: nothing to draw
+            if plane not in lines:  # a flat projection: nothing to draw
                 continue
+            line = lines[plane]
             ax.plot(line[:, 0], line[:, 1], color=colour, ls=style, lw=1.8,
                     label=f"p{p:02d} reach ({100 - p} % of the samples reach it)")
     finish_projections(fig, axes, title)

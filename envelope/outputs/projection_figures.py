@@ -228,33 +228,23 @@ def posselt_parts(points_mm, mesh, path_stem, title, extents=None, unsettled_mm=
     section of the meshes and the extents computed here, the landmarks as points, so that
     what draws them imports only numpy and matplotlib (a run's workers, which then need no
     mesh and table code)."""
-    from ..analysis.hull import OUTLINE_ALPHA_MM, HullMethod, metrics, midsagittal_section
+    from ..analysis.hull import (OUTLINE_ALPHA_MM, HullMethod, metrics, midsagittal_section,
+                                 projection_outlines)
 
     is_convex = mesh.metadata.get("method") == HullMethod.CONVEX.value or mesh.metadata.get(
         "convex_fallback", False
     )
     lines = ProjectionLines(
-        _outlines(mesh, None if is_convex else mesh.metadata.get("alpha_mm") or OUTLINE_ALPHA_MM),
+        projection_outlines(np.asarray(mesh.vertices), None if is_convex
+                            else mesh.metadata.get("alpha_mm") or OUTLINE_ALPHA_MM),
         midsagittal_section(mesh),
-        {p: _outlines(m, m.metadata.get("alpha_mm") or OUTLINE_ALPHA_MM)
+        {p: projection_outlines(np.asarray(m.vertices),
+                                m.metadata.get("alpha_mm") or OUTLINE_ALPHA_MM)
          for p, m in sorted((band or {}).items())})
     loose = np.zeros((0, 3)) if unsettled_mm is None else unsettled_mm
     return (np.asarray(points_mm, dtype=float).reshape(-1, 3),
             np.asarray(loose, dtype=float).reshape(-1, 3), lines, Path(path_stem), title,
             metrics(mesh) if extents is None else extents, landmark_points(landmarks), border)
-
-
-def _outlines(mesh, alpha_mm: float | None) -> dict[str, np.ndarray]:
-    """The outline of the mesh vertices' projection on each plane where it is not flat."""
-    from ..analysis.hull import projection_outline
-
-    out = {}
-    for plane in PLANES:
-        try:
-            out[plane] = projection_outline(np.asarray(mesh.vertices), plane, alpha_mm=alpha_mm)
-        except ValueError:  # degenerate projection (e.g. flat mesh): no outline
-            pass
-    return out
 
 
 def draw_posselt(points_mm: np.ndarray, unsettled_mm: np.ndarray, lines: ProjectionLines,
