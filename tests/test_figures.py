@@ -105,6 +105,33 @@ def test_bars_are_in_the_muscles_colours_with_the_legend_beside_them(jaw, openin
         style.muscle_words(n) for n in opening.muscle_names]
 
 
+def test_a_figure_is_laid_out_where_savefig_would_and_alike_in_every_format(jaw, opening):
+    """render lays a figure out once (style.lay_out), not through savefig: the axes and the
+    legend sit where savefig's own constrained layout of the 150-dpi PNG puts them, and a
+    format rendered alone (as a run's two workers draw Posselt's PNG and SVG) is the bytes
+    rendered with the other."""
+    import io
+
+    def bars():
+        return movement_figures.border_bars_figure(opening, jaw.kernel.muscle_max_force,
+                                                   "opening")
+
+    by_savefig = bars()
+    by_savefig.savefig(io.BytesIO(), format="png", dpi=style.PNG_DPI)
+    ours = bars()
+    style.lay_out(ours)
+    assert ours.get_layout_engine() is None
+    for a, b in zip(by_savefig.axes, ours.axes):
+        np.testing.assert_allclose(a.get_position().bounds, b.get_position().bounds,
+                                   rtol=0, atol=1e-12)
+    both = style.render(bars())
+    assert list(both) == list(style.FORMATS)
+    for fmt in style.FORMATS:
+        assert style.render(bars(), (fmt,)) == {fmt: both[fmt]}
+    with pytest.raises(ValueError, match=r"\['pdf'\].*\['png', 'svg'\]"):
+        style.render(bars(), ("pdf",))
+
+
 def test_the_paths_have_units_on_every_axis(opening):
     fig = movement_figures.paths_figure(opening)
     assert [ax.get_title() for ax in fig.axes] == ["lateral", "frontal", "superior"]

@@ -94,15 +94,16 @@ def test_a_drawing_worker_imports_no_mesh_or_table_code():
 
 def test_a_worker_draws_the_posselt_figure_from_its_parts_without_mesh_or_table_code(tmp_path):
     """The Posselt and gothic-arch figures of a run are drawn on a worker from parts made in
-    the run's process (outlines, section, band, landmarks): unpickled and drawn in a fresh
-    process, they import none of :data:`HEAVY` and give the bytes plot_posselt and
-    plot_gothic_arch give."""
+    the run's process (outlines, section, band, landmarks), Posselt's PNG and SVG as two jobs
+    (as a run draws them on its two workers): unpickled and drawn in a fresh process, they
+    import none of :data:`HEAVY` and give the bytes plot_posselt and plot_gothic_arch give."""
     import pickle
 
     import pandas as pd
 
     from envelope.analysis.hull import HullMethod, envelope_mesh
     from envelope.outputs import projection_figures as pf
+    from envelope.outputs.style import by_format
 
     rng = np.random.default_rng(3)
     pts = rng.normal(size=(300, 3)) * [6.0, 4.0, 12.0] - [0.0, 0.0, 15.0]
@@ -111,8 +112,9 @@ def test_a_worker_draws_the_posselt_figure_from_its_parts_without_mesh_or_table_
     marks = pd.DataFrame({"landmark": ["intercuspal_position", "maximum_opening", "edge_to_edge"],
                           "incisor_x_mm": [0.0, 5.0, np.nan], "incisor_y_mm": [0.0, 0.0, 0.0],
                           "incisor_z_mm": [0.0, -40.0, -2.0]})
-    parts = [(pf.draw_posselt, pf.posselt_parts(pts, mesh, tmp_path / "worker" / "posselt",
-                                                "parts", None, pts[:3], marks, band)),
+    parts = [*by_format(pf.draw_posselt, pf.posselt_parts(
+                 pts, mesh, tmp_path / "worker" / "posselt", "parts", None, pts[:3], marks,
+                 band)),
              (pf.draw_gothic_arch, pf.gothic_arch_parts(pts[pts[:, 2] > -15], marks,
                                                         tmp_path / "worker" / "gothic", "arch"))]
     (tmp_path / "parts.pkl").write_bytes(pickle.dumps(parts))

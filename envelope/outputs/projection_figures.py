@@ -19,7 +19,7 @@ import numpy as np
 
 from ..files import make_folder
 from ..frame import PLANES
-from .style import save
+from .style import FORMATS, save
 
 if TYPE_CHECKING:  # the meshes are built in the driver; the figures are drawn from arrays
     import trimesh
@@ -249,10 +249,11 @@ def posselt_parts(points_mm, mesh, path_stem, title, extents=None, unsettled_mm=
 
 def draw_posselt(points_mm: np.ndarray, unsettled_mm: np.ndarray, lines: ProjectionLines,
                  path_stem: Path, title: str, extents: dict,
-                 landmarks: dict[str, np.ndarray] | None, border: dict | None) -> list[Path]:
+                 landmarks: dict[str, np.ndarray] | None, border: dict | None,
+                 formats: tuple[str, ...] = FORMATS) -> list[Path]:
     """The Posselt figure of :func:`plot_posselt` from its parts (:func:`posselt_parts`):
     stopping points and unsettled points (n, 3) [mm], the lines, the extents and border rows,
-    the landmarks' points; saved as ``path_stem``.png and .svg."""
+    the landmarks' points; saved as ``path_stem``.png and .svg (or those of ``formats``)."""
     make_folder(path_stem.parent)
     fig, axes = projection_panels()
     for plane, ax in axes.items():
@@ -283,7 +284,7 @@ def draw_posselt(points_mm: np.ndarray, unsettled_mm: np.ndarray, lines: Project
             va="top", ha="left", family="monospace",
             bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.85, "edgecolor": "0.6"},
         )
-    return save(fig, path_stem)
+    return save(fig, path_stem, formats)
 
 
 #: how the uncertainty band draws each percentile's outline: (line style, label)

@@ -79,34 +79,74 @@ def panel_of(muscle: str) -> str:
     return next((p for p, groups in PANELS.items() if group in groups), OTHER_PANEL)
 
 
-def save(fig: Figure, stem: Path) -> list[Path]:
-    """``fig`` as ``stem``.png (150 dpi) and ``stem``.svg (:func:`render`); the files written."""
-    return write_rendered(stem, render(fig))
+#: what every figure is saved as, in this order: PNG at :data:`PNG_DPI` and SVG (its text kept
+#: as text)
+FORMATS = ("png", "svg")
+PNG_DPI = 150
 
 
-def render(fig: Figure) -> tuple[bytes, bytes]:
-    """``fig`` as PNG (150 dpi) and SVG bytes, the SVG's text kept as text (editable in a
-    vector editor, and a fraction of the size and time of text as glyph outlines). Every text
-    is drawn as written: names and labels from a config (``jaw $^$``) are not math markup.
-    The same figure gives the same bytes in every process and run: the SVG carries no date,
-    and its element ids are hashes of their content (matplotlib's default ids are random)."""
+def save(fig: Figure, stem: Path, formats: tuple[str, ...] = FORMATS) -> list[Path]:
+    """``fig`` as ``stem``.png (150 dpi) and ``stem``.svg, or in those of ``formats``
+    (:func:`render`); the files written."""
+    return write_rendered(stem, render(fig, formats))
+
+
+def render(fig: Figure, formats: tuple[str, ...] = FORMATS) -> dict[str, bytes]:
+    """``fig`` as ``{format: bytes}`` for each of ``formats`` (:data:`FORMATS`): the PNG at
+    150 dpi, the SVG with its text kept as text (editable in a vector editor, and a fraction
+    of the size and time of text as glyph outlines). Laid out once for both
+    (:func:`lay_out`): an SVG rendered alone is the one rendered with the PNG. Every text is
+    drawn as written: names and labels from a config (``jaw $^$``) are not math markup. The
+    same figure gives the same bytes in every process and run: the SVG carries no date, and
+    its element ids are hashes of their content (matplotlib's default ids are random)."""
     from matplotlib import rc_context
     from matplotlib.text import Text
 
+    unknown = [f for f in formats if f not in FORMATS]
+    if unknown:
+        raise ValueError(f"figure formats {unknown}: expected some of {list(FORMATS)}")
     for text in fig.findobj(Text):
         text.set_parse_math(False)
-    png, svg = io.BytesIO(), io.BytesIO()
-    fig.savefig(png, format="png", dpi=150)
-    # laid out for the PNG (in inches: the same at any dpi); no layout engine at all, not even
-    # matplotlib's placeholder for "none", which makes savefig draw the figure twice
-    with rc_context({"svg.fonttype": "none", "svg.hashsalt": "envelope",
-                     "figure.autolayout": False, "figure.constrained_layout.use": False}):
+    lay_out(fig)
+    out = {}
+    for fmt in formats:
+        buffer = io.BytesIO()
+        if fmt == "png":
+            fig.savefig(buffer, format="png", dpi=PNG_DPI)
+        else:
+            with rc_context({"svg.fonttype": "none", "svg.hashsalt": "envelope"}):
+                fig.savefig(buffer, format="svg", metadata={"Date": None})
+        out[fmt] = buffer.getvalue()
+    return out
+
+
+def lay_out(fig: Figure) -> None:
+    """Place ``fig``'s axes, legends and titles by its layout engine (constrained), with the
+    text measured on the renderer that then draws the 150-dpi PNG (positions are fractions of
+    the figure: the same in every format), and take the engine off, so that each format is
+    drawn once at those positions. savefig would lay the figure out itself by drawing it
+    once unseen first, on a renderer of its own, then measure the text again to draw it (the
+    two are 0.1-0.2 s of a figure's 1-1.4 s); matplotlib's placeholder engine ("none")
+    would still make it draw twice."""
+    from matplotlib import rc_context
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    engine = fig.get_layout_engine()
+    if engine is not None and fig.axes:
+        # the figure's canvas from now on: savefig draws the PNG on this canvas's renderer,
+        # which it keeps for the same size and dpi, with the text metrics measured here
+        FigureCanvasAgg(fig)
+        dpi = fig.dpi
+        fig.dpi = PNG_DPI
+        try:
+            engine.execute(fig)
+        finally:
+            fig.dpi = dpi
+    with rc_context({"figure.autolayout": False, "figure.constrained_layout.use": False}):
         fig.set_layout_engine(None)
-        fig.savefig(svg, format="svg", metadata={"Date": None})
-    return png.getvalue(), svg.getvalue()
 
 
-def rendered(make: Callable, args: tuple) -> tuple[bytes, bytes]:
+def rendered(make: Callable, args: tuple) -> dict[str, bytes]:
     """The PNG and SVG of the figure ``make(*args)`` (:func:`render`): drawn on a run's worker,
     written by the run once its movements are recorded."""
     return render(make(*args))
@@ -119,10 +159,17 @@ def draw(plot: Callable, args: tuple) -> list[Path]:
     return plot(*args)
 
 
-def write_rendered(stem: Path, rendered: tuple[bytes, bytes]) -> list[Path]:
-    """Write :func:`render`'s PNG and SVG as ``stem``.png and ``stem``.svg."""
-    png, svg = rendered
-    return [write_bytes(stem.with_suffix(".png"), png), write_bytes(stem.with_suffix(".svg"), svg)]
+def by_format(plot: Callable, args: tuple) -> list[tuple]:
+    """:func:`draw`'s jobs that draw the figure ``plot(*args)`` one format each (``plot``
+    takes the formats after ``args``): on two workers its PNG and SVG are drawn at once, each
+    worker building and laying out the figure (the Posselt figure's 1.4 s, which a run waits
+    for at its end, becomes 1.1 s)."""
+    return [(plot, (*args, (fmt,))) for fmt in FORMATS]
+
+
+def write_rendered(stem: Path, rendered: dict[str, bytes]) -> list[Path]:
+    """Write :func:`render`'s figures as ``stem``.png and ``stem``.svg (those rendered)."""
+    return [write_bytes(stem.with_suffix(f".{fmt}"), data) for fmt, data in rendered.items()]
 
 
 #: metric column suffix -> its unit on the sweep figure's y axes

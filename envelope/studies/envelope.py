@@ -35,7 +35,7 @@ from ..model.jaw import JawModel
 from ..outputs.movements import border_figures, border_files
 from ..outputs.projection_figures import (draw_gothic_arch, draw_posselt, gothic_arch_parts,
                                           posselt_parts)
-from ..outputs.style import draw, rendered, save, write_rendered
+from ..outputs.style import by_format, draw, rendered, save, write_rendered
 from ..outputs.stl import write_stl
 from ..outputs.tables import write_csv
 
@@ -166,18 +166,20 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
                            for k, row in enumerate(metric_rows)]
         marks = clinical.landmarks(stops, edge)
         unsettled = points_of([r for r in rows if is_valid(r) and not is_settled(r)])
-        # their outlines and sections made here: the workers that draw them import no mesh code
-        jobs = [(draw_posselt, posselt_parts(
-                    points, meshes[primary], out / "posselt",
-                    f"{cfg.label}: {len(points)} stopping points, {primary} hull"
-                    + (f"; band: {uncertainty.samples} jaws over the stated ranges"
-                       if uncertainty else ""),
-                    metric_rows[0], unsettled, marks,
-                    uncertainty.band if uncertainty else None, metric_rows[-1])),
-                (draw_gothic_arch, gothic_arch_parts(
-                    clinical.in_contact(stops)[clinical.XYZ].to_numpy(), marks,
-                    out / "gothic_arch", f"{cfg.label}: tooth-contact border (gothic arch)"))
-                ] if figures else []
+        jobs = []  # their outlines and sections made here: the workers import no mesh code
+        if figures:
+            posselt = (draw_posselt, posselt_parts(
+                points, meshes[primary], out / "posselt",
+                f"{cfg.label}: {len(points)} stopping points, {primary} hull"
+                + (f"; band: {uncertainty.samples} jaws over the stated ranges"
+                   if uncertainty else ""),
+                metric_rows[0], unsettled, marks, uncertainty.band if uncertainty else None,
+                metric_rows[-1]))
+            # on the pool its PNG and SVG are drawn at once: the run's end waits for them
+            jobs = [*(by_format(*posselt) if early else [posselt]),
+                    (draw_gothic_arch, gothic_arch_parts(
+                        clinical.in_contact(stops)[clinical.XYZ].to_numpy(), marks,
+                        out / "gothic_arch", f"{cfg.label}: tooth-contact border (gothic arch)"))]
         drawing = submit(draw, jobs, workers) if early else []  # while this process writes on
         files = [out / MOVEMENTS_FILE, out / RUN_KEY_FILE,
                  *write_csv(out / "endpoints.csv", endpoints)]
