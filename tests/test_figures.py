@@ -132,6 +132,28 @@ def test_a_figure_is_laid_out_where_savefig_would_and_alike_in_every_format(jaw,
         style.render(bars(), ("pdf",))
 
 
+def test_the_png_has_the_pixels_savefig_draws_as_rgb_at_150_dpi(jaw, opening):
+    """render writes the PNG itself (RGB where every pixel is opaque, zlib level 3): the
+    pixels are those of matplotlib's own 150-dpi PNG of the same figure, laid out alike."""
+    import io
+
+    from PIL import Image
+
+    def bars():
+        return movement_figures.border_bars_figure(opening, jaw.kernel.muscle_max_force,
+                                                   "opening")
+
+    theirs = io.BytesIO()
+    bars().savefig(theirs, format="png", dpi=style.PNG_DPI)
+    ours = Image.open(io.BytesIO(style.render(bars(), ("png",))["png"]))
+    assert ours.mode == "RGB"
+    # PNG stores whole pixels per metre: 150 dpi reads back as 150.0124
+    assert ours.info["dpi"] == pytest.approx((style.PNG_DPI, style.PNG_DPI), abs=0.02)
+    assert ours.info["Software"].startswith("Matplotlib version")
+    np.testing.assert_array_equal(np.asarray(ours.convert("RGBA")),
+                                  np.asarray(Image.open(theirs).convert("RGBA")))
+
+
 def test_the_paths_have_units_on_every_axis(opening):
     fig = movement_figures.paths_figure(opening)
     assert [ax.get_title() for ax in fig.axes] == ["lateral", "frontal", "superior"]

@@ -110,14 +110,41 @@ def render(fig: Figure, formats: tuple[str, ...] = FORMATS) -> dict[str, bytes]:
     lay_out(fig)
     out = {}
     for fmt in formats:
-        buffer = io.BytesIO()
         if fmt == "png":
-            fig.savefig(buffer, format="png", dpi=PNG_DPI)
+            out[fmt] = _png(fig)
         else:
+            buffer = io.BytesIO()
             with rc_context({"svg.fonttype": "none", "svg.hashsalt": "envelope"}):
                 fig.savefig(buffer, format="svg", metadata={"Date": None})
-        out[fmt] = buffer.getvalue()
+            out[fmt] = buffer.getvalue()
     return out
+
+
+#: zlib's level for the PNGs: at 3 the Posselt figure's RGB compresses in 0.07 s into 278 kB,
+#: at 6 (matplotlib's) in 0.12 s into 269 kB; matplotlib's RGBA at 6: 0.17 s, 297 kB
+PNG_COMPRESSION = 3
+
+
+def _png(fig: Figure) -> bytes:
+    """``fig`` at 150 dpi as PNG bytes: the pixels savefig draws (on the figure's Agg canvas,
+    :func:`lay_out`), written as RGB where every pixel is opaque (matplotlib writes RGBA: a
+    quarter more to compress, for an alpha channel of 255 everywhere), with the dpi and
+    matplotlib's Software tag."""
+    import matplotlib
+    import numpy as np
+    from PIL import Image, PngImagePlugin
+
+    fig.savefig(io.BytesIO(), format="rgba", dpi=PNG_DPI)
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    image = Image.fromarray(np.ascontiguousarray(rgba[..., :3])
+                            if (rgba[..., 3] == 255).all() else rgba)
+    info = PngImagePlugin.PngInfo()
+    info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, "
+                              "https://matplotlib.org/")
+    buffer = io.BytesIO()
+    image.save(buffer, format="png", dpi=(PNG_DPI, PNG_DPI), pnginfo=info,
+               compress_level=PNG_COMPRESSION)
+    return buffer.getvalue()
 
 
 def lay_out(fig: Figure) -> None:
@@ -131,11 +158,12 @@ def lay_out(fig: Figure) -> None:
     from matplotlib import rc_context
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
+    # the figure's canvas from now on: savefig draws the PNG on this canvas's renderer,
+    # which it keeps for the same size and dpi, with the text metrics measured here
+    if not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
     engine = fig.get_layout_engine()
     if engine is not None and fig.axes:
-        # the figure's canvas from now on: savefig draws the PNG on this canvas's renderer,
-        # which it keeps for the same size and dpi, with the text metrics measured here
-        FigureCanvasAgg(fig)
         dpi = fig.dpi
         fig.dpi = PNG_DPI
         try:
