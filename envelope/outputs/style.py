@@ -126,10 +126,10 @@ PNG_COMPRESSION = 3
 
 
 def _png(fig: Figure) -> bytes:
-    """``fig`` at 150 dpi as PNG bytes: the pixels savefig draws (on the figure's Agg canvas,
-    :func:`lay_out`), written as RGB where every pixel is opaque (matplotlib writes RGBA: a
-    quarter more to compress, for an alpha channel of 255 everywhere), with the dpi and
-    matplotlib's Software tag."""
+    """``fig``, laid out (:func:`lay_out`, which gives it its Agg canvas), at 150 dpi as PNG
+    bytes: the pixels savefig draws, written as RGB where every pixel is opaque (matplotlib
+    writes RGBA: a quarter more to compress, for an alpha channel of 255 everywhere), with
+    the dpi and matplotlib's Software tag."""
     import matplotlib
     import numpy as np
     from PIL import Image, PngImagePlugin
@@ -153,8 +153,8 @@ def lay_out(fig: Figure) -> None:
     the figure: the same in every format), and take the engine off, so that each format is
     drawn once at those positions. savefig would lay the figure out itself by drawing it
     once unseen first, on a renderer of its own, then measure the text again to draw it (the
-    two are 0.1-0.2 s of a figure's 1-1.4 s); matplotlib's placeholder engine ("none")
-    would still make it draw twice."""
+    two cost 5-10 % of a figure: 0.06 s of the bars figure's 0.9 s); matplotlib's
+    placeholder engine ("none") would still make it draw twice."""
     from matplotlib import rc_context
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
@@ -190,8 +190,8 @@ def draw(plot: Callable, args: tuple) -> list[Path]:
 def by_format(plot: Callable, args: tuple) -> list[tuple]:
     """:func:`draw`'s jobs that draw the figure ``plot(*args)`` one format each (``plot``
     takes the formats after ``args``): on two workers its PNG and SVG are drawn at once, each
-    worker building and laying out the figure (the Posselt figure's 1.4 s, which a run waits
-    for at its end, becomes 1.1 s)."""
+    worker building and laying out the figure (the Posselt figure, which a run waits for at
+    its end: 1.2 s in one job, 0.9 s for its PNG and 0.7 s for its SVG)."""
     return [(plot, (*args, (fmt,))) for fmt in FORMATS]
 
 
