@@ -9,8 +9,8 @@ and its samples' result folders apart), with the cost per envelope movement and 
 the 60 ms of issue 14 ("today", before the faster movement), and `make envelope` of the
 default against the 2001 jaw (issue 23: at most 1.5 x); issue 22's: the default's envelope
 movement at 0.1 ms, with the slow step and with the envelope's step, a plain run's cost per movement (the difference of a
-200- and a 400-direction run), its whole-run parallel efficiency and the time after its last
-movement; the force envelope of issue 24: a force-gape curve, the least effort per movement
+200- and a 400-direction run), its whole-run parallel efficiency (in one process, and from the
+shell as the issue measured it) and the time after its last movement; the force envelope of issue 24: a force-gape curve, the least effort per movement
 and the force measures per envelope against what they add to `make envelope`, and the vertical
 capacity at every stopping point of a 400-direction envelope.
 """
@@ -18,6 +18,7 @@ capacity at every stopping point of a 400-direction envelope.
 from __future__ import annotations
 
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -205,6 +206,28 @@ def run_case(workers: int = 2) -> None:
           f"after the last movement {after:.1f} s (target <= 2 s)")
 
 
+def shell_case(workers: int = 2) -> None:
+    """Issue 22's whole-run parallel efficiency as the issue measured it: the same plain
+    200-direction run of the default jaw as a user's command from the shell, each a fresh
+    process (1 worker: everything in the command's process; 2: the command also starts its
+    pool, about 4 s before its first movement), after one command that fills the caches."""
+
+    def command(n: int, out: Path) -> float:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "envelope.cli", "run", "--config",
+                        "configs/default.toml", "--directions", "200",
+                        "--midline-directions", "0", "--refine-tolerance-mm", "0",
+                        "--workers", str(n), "--out", str(out)],
+                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        return time.perf_counter() - t0
+
+    with tempfile.TemporaryDirectory() as tmp:
+        command(workers, Path(tmp) / "first")
+        one, many = command(1, Path(tmp) / "one"), command(workers, Path(tmp) / "many")
+    print(f"the same from the shell, each command a fresh process: {one:.1f} s on 1 worker, "
+          f"{many:.1f} s on {workers}: {one / (workers * many):.2f} (target >= 0.85)")
+
+
 def main(directions: int = 400) -> None:
     cfg = load_config("configs/koolstra2001.toml")  # the kernel figures: the 2001 jaw
     jaw = JawModel(cfg)
@@ -247,6 +270,7 @@ def main(directions: int = 400) -> None:
     print(f"parallel efficiency 2 vs 1 workers: {walls[1] / (2 * walls[2]):.2f}")
     stepping_case()
     run_case()
+    shell_case()
     population_case()
     make_envelope_case(directions)
     force_case()
