@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from ..config.parameters import JawConfig
+from ..frame import INCISOR_COLUMNS
 from ..control.movement import Trajectory, simulate
 from ..model.jaw import JawModel, State
 from ..model.rigid import quat_to_matrix
@@ -242,8 +243,8 @@ def quaternion_of_angles(azimuth: float, elevation: float, roll: float) -> np.nd
 
 #: the endpoints.csv columns a stopping point's posture is rebuilt from (and, with a mobile
 #: hyoid, the hyoid's orientation)
-POSE_COLUMNS = ("incisor_x_mm", "incisor_y_mm", "incisor_z_mm", "azimuth_deg", "elevation_deg",
-                "roll_deg", "hyoid_x_mm", "hyoid_y_mm", "hyoid_z_mm")
+POSE_COLUMNS = (*INCISOR_COLUMNS, "azimuth_deg", "elevation_deg", "roll_deg", "hyoid_x_mm",
+                "hyoid_y_mm", "hyoid_z_mm")
 HYOID_ANGLE_COLUMNS = ("hyoid_azimuth_deg", "hyoid_elevation_deg", "hyoid_roll_deg")
 
 

@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from ..control.movement import Trajectory
+from ..frame import INCISOR_COLUMNS
 
 #: teeth within this gap count as in contact [mm]: below the 1 mm a patient's "teeth together"
 #: leaves between cusps, above the penalty contacts' 0.2 mm sinking
@@ -37,7 +38,7 @@ HINGE_TRANSLATION_MM = 1.0
 #: midsagittal plane [mm] (the incisor's side shift in a straight protrusion is below 0.2 mm)
 MIDLINE_MM = 0.5
 STOP = "stop"
-XYZ = ["incisor_x_mm", "incisor_y_mm", "incisor_z_mm"]
+XYZ = list(INCISOR_COLUMNS)
 MEASURES = ("interincisal_opening_mm", "protrusion_contact_mm",
             "laterotrusion_contact_left_mm", "laterotrusion_contact_right_mm",
             "retruded_contact_mm", "hinge_opening_mm")

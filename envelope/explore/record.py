@@ -21,6 +21,7 @@ from ..config.parameters import JawConfig
 from ..control.movement import Status
 from ..files import open_record as open_record_file
 from ..files import json_lines, read_json, write_json
+from ..frame import INCISOR_COLUMNS
 from . import manifest, ownership
 from .settings import RunSettings, run_key
 
@@ -37,7 +38,7 @@ RUN_FILES = ("config.json", "endpoints.csv", "endpoints.columns.json", "metrics.
              "posselt.png", "posselt.svg", "gothic_arch.png", "gothic_arch.svg", "border/**",
              "uncertainty/**")
 STATUSES = {s.value for s in Status}
-POINT_FIELDS = ("incisor_x_mm", "incisor_y_mm", "incisor_z_mm")  # what the hull is built of
+POINT_FIELDS = INCISOR_COLUMNS  # what the hull is built of
 
 
 def run_owner(config: JawConfig, settings: RunSettings) -> ownership.Owner:

@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import ConvexHull, QhullError
 
+from ..frame import INCISOR_COLUMNS
 from .style import save
 
 if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn
@@ -126,7 +127,7 @@ def envelope_force_figure(stops: pd.DataFrame, title: str) -> Figure:
 
     first = stops[["tooth", "side"]].iloc[0]
     rows = stops[(stops["tooth"] == first["tooth"]) & (stops["side"] == first["side"])]
-    xyz = rows[["incisor_x_mm", "incisor_y_mm", "incisor_z_mm"]].to_numpy(float)
+    xyz = rows[list(INCISOR_COLUMNS)].to_numpy(float)
     force = rows["vertical_force_n"].to_numpy(float)
     finite = np.isfinite(force)
     norm = Normalize(np.min(force[finite], initial=0.0), np.max(force[finite], initial=1.0))

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..files import make_folder
-from ..frame import PLANES
+from ..frame import INCISOR_COLUMNS, PLANES
 from .style import FORMATS, save
 
 if TYPE_CHECKING:  # the meshes are built in the driver; the figures are drawn from arrays
@@ -122,7 +122,7 @@ def landmark_points(landmarks) -> dict[str, np.ndarray] | None:
     a point defines (finite); None for no table."""
     if landmarks is None:
         return None
-    xyz = landmarks[["incisor_x_mm", "incisor_y_mm", "incisor_z_mm"]].to_numpy(float)
+    xyz = landmarks[list(INCISOR_COLUMNS)].to_numpy(float)
     return {name: p for name, p in zip(landmarks["landmark"], xyz) if np.all(np.isfinite(p))}
 
 

@@ -38,7 +38,7 @@ from ..explore.border import BORDER_DIRECTIONS
 from ..explore.record import is_settled
 from ..explore.run import parallel_map, worker_model
 from ..files import make_folder, now, versions, write_bytes, write_json
-from ..frame import FRAME
+from ..frame import FRAME, INCISOR_COLUMNS
 from ..model.jaw import JawModel
 from ..outputs import force_figures
 from ..outputs.stl import write_stl
@@ -301,8 +301,7 @@ def envelope_postures(jaw: JawModel, folder: Path) -> tuple[list, dict]:
     for row in table.to_dict("records"):
         if is_settled(row):
             labelled.append(({"direction_id": int(row["direction_id"]),
-                              **{c: float(row[c]) for c in ("incisor_x_mm", "incisor_y_mm",
-                                                            "incisor_z_mm")}},
+                              **{c: float(row[c]) for c in INCISOR_COLUMNS}},
                              _pose(bite.stop_posture(jaw, rest, row))))
     return labelled, info
 
