@@ -206,11 +206,12 @@ def run_case(workers: int = 2) -> None:
           f"after the last movement {after:.1f} s (target <= 2 s)")
 
 
-def shell_case(workers: int = 2) -> None:
+def shell_case(workers: int = 2, pairs: int = 3) -> None:
     """Issue 22's whole-run parallel efficiency as the issue measured it: the same plain
     200-direction run of the default jaw as a user's command from the shell, each a fresh
-    process (1 worker: everything in the command's process; 2: the command also starts its
-    pool, about 4 s before its first movement), after one command that fills the caches."""
+    process (1 worker: everything in the command's process; 2: the command also forks its
+    pool once it has the compiled model), after one command that fills the caches; ``pairs``
+    pairs of the two, one after the other (the machine's speed drifts), and their median."""
 
     def command(n: int, out: Path) -> float:
         t0 = time.perf_counter()
@@ -223,9 +224,12 @@ def shell_case(workers: int = 2) -> None:
 
     with tempfile.TemporaryDirectory() as tmp:
         command(workers, Path(tmp) / "first")
-        one, many = command(1, Path(tmp) / "one"), command(workers, Path(tmp) / "many")
-    print(f"the same from the shell, each command a fresh process: {one:.1f} s on 1 worker, "
-          f"{many:.1f} s on {workers}: {one / (workers * many):.2f} (target >= 0.85)")
+        times = [(command(1, Path(tmp) / f"one{k}"), command(workers, Path(tmp) / f"many{k}"))
+                 for k in range(pairs)]
+    shown = ", ".join(f"{one:.1f} / {many:.1f} s" for one, many in times)
+    median = statistics.median(one / (workers * many) for one, many in times)
+    print(f"the same from the shell, each command a fresh process, on 1 / {workers} workers: "
+          f"{shown}: median {median:.2f} (target >= 0.85)")
 
 
 def main(directions: int = 400) -> None:

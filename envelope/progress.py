@@ -13,6 +13,9 @@ def movement_bar(total: int, label: str | None = None,
     """A tqdm bar and the ``progress(done, total, failed)`` callback that moves it."""
     from tqdm import tqdm
 
+    # no monitor thread: a run's pool forked after the bar appeared forks a process of one
+    # thread (envelope.explore.run.START_METHOD); the bar is refreshed at every update anyway
+    tqdm.monitor_interval = 0
     bar = tqdm(total=total, desc=label, unit=unit, dynamic_ncols=True, file=sys.stderr)
 
     def update(done: int, total_: int, failed: int) -> None:

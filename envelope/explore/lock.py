@@ -5,6 +5,8 @@ its PID in the lock file while it does; a command that reads one (compare, repor
 shared lock. Either refuses at once, naming the folder (and the writer's PID), when the other
 holds it. The kernel drops a lock when its process ends, however it ends. Locking a folder
 this process already writes is free (a sweep writes its comparison into the folder it holds).
+A process forked meanwhile (a run's workers) closes its copies of the held locks' files at once:
+a copy would hold the lock on after this process lets it go.
 """
 
 from __future__ import annotations
@@ -20,6 +22,19 @@ from ..files import make_folder
 LOCK_FILE = ".lock"
 
 _writing: set[Path] = set()  # folders this process holds the exclusive lock of
+_held: set[int] = set()  # the lock files' descriptors this process has open
+
+
+def _close_held() -> None:
+    """In a child just forked: close its copies of the lock files (closing a copy leaves the
+    parent's lock in place; the kernel lets a flock go once every copy is closed)."""
+    for fd in _held:
+        os.close(fd)
+    _held.clear()
+    _writing.clear()
+
+
+os.register_at_fork(after_in_child=_close_held)
 
 
 class FolderBusy(ValueError):
@@ -55,10 +70,12 @@ def writing(folder: Path) -> Iterator[None]:
     os.ftruncate(fd, 0)
     os.write(fd, f"{os.getpid()}\n".encode())
     _writing.add(key)
+    _held.add(fd)
     try:
         yield
     finally:
         _writing.discard(key)
+        _held.discard(fd)
         os.ftruncate(fd, 0)  # no PID: nobody writes
         os.close(fd)  # releases the lock
 
@@ -80,7 +97,9 @@ def reading(folder: Path) -> Iterator[None]:
         os.close(fd)
         raise FolderBusy(f"{folder}: being written by envelope (PID {pid}); wait until it has "
                          "finished") from None
+    _held.add(fd)
     try:
         yield
     finally:
+        _held.discard(fd)
         os.close(fd)

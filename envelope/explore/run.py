@@ -17,9 +17,12 @@ import multiprocessing
 import os
 import pickle
 import signal
+import sys
 import threading
 import time
-from concurrent.futures import FIRST_COMPLETED, Future, as_completed, wait
+from concurrent.futures import (FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor,
+                                as_completed, wait)
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
@@ -63,12 +66,12 @@ def scheduler_problem(address: str) -> str | None:
 _JAWS: dict[str, JawModel] = {}
 
 
-def _watch_parent() -> None:
-    """In a worker process, end it as soon as its parent has died (the parent's kill -9
-    leaves workers to be re-parented; they would finish their queue for nobody): a daemon
-    thread polls the parent's PID every :data:`PARENT_POLL_S`."""
-    if multiprocessing.current_process().name == "MainProcess" or _WATCHING:
-        return
+def _worker_started(env: dict[str, str]) -> None:
+    """A worker process's first instruction (the pool's initializer): the thread-pool variables
+    ``env`` set, and a daemon thread that ends the worker as soon as its parent has died (the
+    parent's kill -9 leaves workers to be re-parented; they would finish their queue for
+    nobody), polling the parent's PID every :data:`PARENT_POLL_S`."""
+    os.environ.update(env)
     parent = os.getppid()
 
     def watch() -> None:
@@ -77,10 +80,6 @@ def _watch_parent() -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="envelope-parent-watch", daemon=True).start()
-    _WATCHING.append(parent)
-
-
-_WATCHING: list[int] = []
 
 
 class Shipped:
@@ -103,8 +102,7 @@ class Shipped:
 
 def worker_model(raw: dict | Shipped, path: str) -> JawModel:
     """The worker process's model for the config ``raw`` (read from ``path``; built once per
-    process and config; the first call also starts watching the parent process)."""
-    _watch_parent()
+    process and config, or forked with the pool from the run's process: :func:`load_model`)."""
     key = raw.key if isinstance(raw, Shipped) else config_hash(raw)
     if key not in _JAWS:
         _JAWS[key] = JawModel(parse_config(
@@ -163,6 +161,16 @@ THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"
 IDLE_WORKER_S = 300
 
 
+#: how the pool's worker processes start. "fork" (Linux): each is a copy of this process made
+#: when the pool starts, with every module this process has imported and the model it has
+#: compiled or loaded (:func:`load_model`), in a few milliseconds; they last as long as this
+#: process (or until :func:`stop_pool`), their memory mostly shared with it. "loky" elsewhere
+#: (Windows has no fork; on macOS a forked copy of a process that has loaded the system's
+#: frameworks may crash): fresh interpreters, which import the code and load the compiled
+#: model again, 3-4 s of CPU each; an idle one ends after :data:`IDLE_WORKER_S`.
+START_METHOD = "fork" if sys.platform.startswith("linux") else "loky"
+
+
 @contextmanager
 def _sigint_blocked() -> Iterator[None]:
     """SIGINT blocked in this thread while it runs: a worker process (or thread) started
@@ -172,11 +180,12 @@ def _sigint_blocked() -> Iterator[None]:
     if not hasattr(signal, "pthread_sigmask"):  # Windows: no signal masks
         yield
         return
-    # multiprocessing's resource tracker, which loky starts with the first worker, unblocks
-    # SIGINT after starting: started first, it is left running
-    from multiprocessing import resource_tracker
+    if START_METHOD == "loky":
+        # multiprocessing's resource tracker, which loky starts with the first worker,
+        # unblocks SIGINT after starting: started first, it is left running
+        from multiprocessing import resource_tracker
 
-    resource_tracker.ensure_running()
+        resource_tracker.ensure_running()
     old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield
@@ -185,14 +194,22 @@ def _sigint_blocked() -> Iterator[None]:
 
 
 def _pool(workers: int):
-    """The loky executor of ``workers`` processes, started on first use and kept for the next
-    jobs (their imports and compiled model stay loaded)."""
-    from joblib.externals.loky import get_reusable_executor
-
+    """The executor of ``workers`` processes (:data:`START_METHOD`), started on first use and
+    kept for the next jobs (their imports and compiled model stay loaded)."""
     threads = str(max(_cores() // workers, 1))
     env = {var: os.environ.get(var, threads) for var in THREAD_VARIABLES}
-    _POOLS[:] = [get_reusable_executor(max_workers=workers, timeout=IDLE_WORKER_S, env=env)]
-    return _POOLS[0]
+    if START_METHOD == "loky":
+        from joblib.externals.loky import get_reusable_executor
+
+        _POOLS[:] = [(workers, get_reusable_executor(
+            max_workers=workers, timeout=IDLE_WORKER_S, env=env, initializer=_worker_started,
+            initargs=(env,)))]
+    elif not _POOLS or _POOLS[0][0] != workers:
+        stop_pool()
+        _POOLS.append((workers, ProcessPoolExecutor(
+            workers, mp_context=multiprocessing.get_context("fork"),
+            initializer=_worker_started, initargs=(env,))))
+    return _POOLS[0][1]
 
 
 @functools.cache
@@ -204,7 +221,7 @@ def _cores() -> int:
     return cpu_count()
 
 
-_POOLS: list = []  # the executor :func:`_pool` last returned
+_POOLS: list[tuple[int, Executor]] = []  # (workers, the executor :func:`_pool` last returned)
 
 
 def has_pool(backend: str, workers: int) -> bool:
@@ -219,8 +236,11 @@ def submit(fn: Callable, jobs: list[tuple], workers: int) -> list[Future]:
     if not jobs:
         return []
     with _sigint_blocked():
-        pool = _pool(workers)
-        futures = [pool.submit(fn, *job) for job in jobs]
+        try:
+            futures = [_pool(workers).submit(fn, *job) for job in jobs]
+        except BrokenProcessPool:  # a worker died while the pool was idle: start another
+            stop_pool()
+            futures = [_pool(workers).submit(fn, *job) for job in jobs]
     _SUBMITTED[:] = [f for f in _SUBMITTED if not f.done()] + futures
     return futures
 
@@ -245,7 +265,7 @@ def stop_pool() -> None:
         future.cancel()
     _SUBMITTED.clear()
     while _POOLS:
-        _POOLS.pop().shutdown(wait=True)
+        _POOLS.pop()[1].shutdown(wait=True)
 
 
 @contextmanager
@@ -262,19 +282,30 @@ def stopped_on_error(pooled: bool) -> Iterator[None]:
 
 
 def start_workers(workers: int, modules: tuple[str, ...] = ()) -> list[Future]:
-    """Start the pool of ``workers`` loky processes now, each importing the model's and the
-    controller's code (this module) and ``modules``, while this process goes on with its own
-    preparation. Nothing is compiled yet: see :func:`load_model`."""
+    """Have the pool of ``workers`` processes import the model's and the controller's code
+    (this module) and ``modules`` while this process goes on with its own preparation. Forked
+    workers (:data:`START_METHOD`) are copies of this process, which imports ``modules``
+    here and starts the pool once it has the compiled model (:func:`load_model`); loky's
+    start now and take ``workers`` jobs that import them (most often one each: a worker
+    without one imports what it needs at its first job)."""
+    if START_METHOD == "fork":
+        _imported(modules)
+        return []
     return submit(_imported, [(modules,)] * workers, workers)
 
 
-def load_model(raw: dict, path: str, workers: int) -> list[Future]:
-    """Each of the pool's ``workers`` builds the model of the config ``raw`` (from ``path``)
-    and loads its compiled movement loop (one control instant): called once this process has
-    compiled it or loaded it from numba's cache, which the workers then load (on a cold cache
-    every process would compile it at once). Each then leaves what it holds out of the
-    garbage collector's passes (:func:`gc.freeze`: the model stays for the worker's life)."""
-    return submit(_jaw_loaded, [(Shipped(raw), path)] * workers, workers)
+def load_model(jaw: JawModel, workers: int) -> list[Future]:
+    """The pool's ``workers`` get the model ``jaw`` and its compiled movement loop: called
+    once this process has compiled the loop or loaded it from numba's cache. Forked workers
+    start now, as copies of this process that hold ``jaw``; loky's take ``workers`` jobs that
+    build the model from its config and load the compiled loop from the cache (on a cold
+    cache every process would compile it at once). Each worker then leaves what it holds out
+    of the garbage collector's passes (:func:`gc.freeze`: the model stays for its life)."""
+    cfg = jaw.config
+    if START_METHOD == "fork":  # this process keeps only the model its pool last started with
+        _JAWS.clear()
+        _JAWS[cfg.hash] = jaw
+    return submit(_jaw_loaded, [(Shipped(cfg.raw), cfg.path)] * workers, workers)
 
 
 def _imported(modules: tuple[str, ...]) -> None:

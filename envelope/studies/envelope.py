@@ -55,10 +55,11 @@ CONVERGENCE_FILE = "convergence.csv"
 #: sweeps and populations keep each config's envelope in ``runs/<first 12 hex of its hash>``
 RUNS = "runs"
 HASH_DIGITS = 12
-#: what the workers of a run that draws import while this process runs the border movements:
-#: the figure modules (numpy and matplotlib only: the hull's outlines and the tables are made
-#: here), matplotlib and the backends of the PNG and the SVG, which the figure modules
-#: import only where a figure is drawn
+#: what the workers of a run that draws import before the border movements' figures (this
+#: process imports them before it forks its workers; loky's import them while it runs the
+#: border movements): the figure modules (numpy and matplotlib only: the hull's outlines and
+#: the tables are made here), matplotlib and the backends of the PNG and the SVG, which the
+#: figure modules import only where a figure is drawn
 DRAWING = ("envelope.outputs.style", "envelope.outputs.movement_figures",
            "envelope.outputs.condylar_figures", "envelope.outputs.projection_figures",
            "matplotlib.figure", "matplotlib.backends.backend_agg",
@@ -101,12 +102,13 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
     folder that is not this run's (:func:`envelope.explore.ownership.check`) is refused before
     anything in it changes.
 
-    On a pool (loky, several workers) the workers start first and import the code while this
-    process runs its first border movement (which compiles the model once, or loads it from
-    the cache), then load the compiled model from the cache while this process runs the other
-    border movements; they draw the border movements' figures while the envelope's movements
-    run, and the Posselt and gothic-arch figures (which need the hull) while this process
-    writes the tables."""
+    On a pool (several local workers) this process runs the first border movement, which
+    compiles the model once or loads it from the cache, and then starts the workers
+    (:func:`envelope.explore.run.load_model`: forked, they are copies of this process that
+    hold the compiled model; loky's, started at the beginning, import the code meanwhile and
+    now load the model from the cache); they draw the border movements' figures while the
+    envelope's movements run, and the Posselt and gothic-arch figures (which need the hull)
+    while this process writes the tables."""
     started = now()
     hulls = HULLS[hull_choice]
     edge = overbite_and_edge_mm(cfg)
@@ -125,7 +127,7 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
             start_workers(workers, DRAWING if early else ())
         jaw = JawModel(cfg)
         movements = run_border(jaw, settings.goal_distance_mm, compiled=(
-            lambda: load_model(cfg.raw, cfg.path, workers)) if pooled else None)
+            lambda: load_model(jaw, workers)) if pooled else None)
         border_points = pd.concat([clinical.movement_points(m, name)
                                    for name, m in movements.items()], ignore_index=True)
         btable = border_table(movements, jaw.kernel)
