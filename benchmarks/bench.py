@@ -178,7 +178,7 @@ def run_case(workers: int = 2) -> None:
     envelope movement per core as the difference of a 200- and a 400-direction run, the
     whole-run parallel efficiency at 200 directions (1 worker over twice 2 workers) and the
     time after the last movement (the hulls, tables and figures), each after a first run that
-    started the workers (a process's first run also starts its pool: about 4 s more)."""
+    started the workers (a process's first run also starts its pool: see :func:`shell_case`)."""
     from envelope.api.runs import run_envelope
 
     def timed(directions: int, n: int) -> tuple[float, float]:
