@@ -153,7 +153,9 @@ def _quiet_dask() -> None:
 
 
 #: the thread-pool variables a worker gets (as joblib sets them): each worker's share of the
-#: cores, so that numba's and the BLAS's threads do not oversubscribe them
+#: cores, so that numba's and the BLAS's threads do not oversubscribe them (a forked worker
+#: keeps the thread pools this process had started, the BLAS's among them: the movements' and
+#: the figures' code runs on one thread; the variables reach what starts later)
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                     "BLIS_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMBA_NUM_THREADS",
                     "NUMEXPR_NUM_THREADS")
