@@ -140,6 +140,34 @@ def checked_run() -> CheckedRun:
     return CheckedRun()
 
 
+#: the start methods of a run's pool this platform has (envelope.explore.run.START_METHOD)
+START_METHODS = ["fork", "loky"] if sys.platform.startswith("linux") else ["loky"]
+
+
+def _pool_started_by(method: str, monkeypatch):
+    from envelope.explore import run
+
+    run.stop_pool()  # workers of this test's own starting
+    monkeypatch.setattr(run, "START_METHOD", method)
+    yield method
+    run.stop_pool()
+
+
+@pytest.fixture(params=START_METHODS)
+def start_method(request, monkeypatch):
+    """A test of the pool with its workers forked from this process and as loky's fresh
+    interpreters (the start of the other platforms), each a pool of its own."""
+    yield from _pool_started_by(request.param, monkeypatch)
+
+
+@pytest.fixture
+def forked(monkeypatch):
+    """A test of the pool with its workers forked from this process, a pool of its own."""
+    if "fork" not in START_METHODS:
+        pytest.skip("no fork on this platform")
+    yield from _pool_started_by("fork", monkeypatch)
+
+
 @pytest.fixture(scope="module")
 def dask_cluster():
     """A two-worker dask cluster on the loopback interface: its scheduler address (its HTTP

@@ -1,7 +1,6 @@
 """The envelope run: directions, determinism across workers and backends, resume, refusal."""
 
 import json
-import sys
 
 import numpy as np
 import pandas as pd
@@ -83,16 +82,9 @@ def serial_rows(default_config, tmp_path_factory):
     return run_directions(default_config, SMALL, tmp_path_factory.mktemp("serial"), workers=1)
 
 
-@pytest.mark.parametrize("start", ["fork", "loky"] if sys.platform.startswith("linux")
-                         else ["loky"])
-def test_two_workers_equal_one(default_config, serial_rows, tmp_path, monkeypatch, start):
+def test_two_workers_equal_one(default_config, serial_rows, tmp_path, start_method):
     """Forked workers (Linux) and loky's fresh interpreters (the other platforms' start)."""
-    explore.stop_pool()
-    monkeypatch.setattr(explore, "START_METHOD", start)
-    try:
-        rows = run_directions(default_config, SMALL, tmp_path, workers=2)
-    finally:
-        explore.stop_pool()
+    rows = run_directions(default_config, SMALL, tmp_path, workers=2)
     pd.testing.assert_frame_equal(_endpoints(rows), _endpoints(serial_rows))
 
 

@@ -28,37 +28,19 @@ def _slow(s: float) -> float:
     return s
 
 
-#: the start methods this platform has (envelope.explore.run.START_METHOD)
-START_METHODS = ["fork", "loky"] if sys.platform.startswith("linux") else ["loky"]
-
-
-@pytest.fixture(params=START_METHODS)
-def start_method(request, monkeypatch):
-    """Each test of the pool with its workers forked from this process and as loky's fresh
-    interpreters (the start of other platforms)."""
-    run.stop_pool()  # workers of this test's own starting
-    monkeypatch.setattr(run, "START_METHOD", request.param)
-    yield request.param
-    run.stop_pool()
-
-
 @pytest.mark.skipif(not hasattr(signal, "pthread_sigmask"), reason="no signal masks")
 def test_the_workers_start_with_sigint_blocked_and_the_driver_keeps_it(start_method):
-    try:
-        found = list(run.results(run.submit(_blocked_in_worker, [()] * 4, 2)))
-        assert all(blocked for _, blocked in found)
-        assert {pid for pid, _ in found} - {os.getpid()}
-        assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, set())
-    finally:
-        run.stop_pool()
+    found = list(run.results(run.submit(_blocked_in_worker, [()] * 4, 2)))
+    assert all(blocked for _, blocked in found)
+    assert {pid for pid, _ in found} - {os.getpid()}
+    assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, set())
 
 
 def _state(modules: tuple[str, ...], key: str) -> tuple[list[bool], bool]:
     return [m in sys.modules for m in modules], key in run._JAWS  # noqa: SLF001
 
 
-@pytest.mark.skipif("fork" not in START_METHODS, reason="no fork on this platform")
-def test_forked_workers_start_with_the_modules_and_the_model_of_this_process(monkeypatch):
+def test_forked_workers_start_with_the_modules_and_the_model_of_this_process(forked):
     """Forked workers are copies of this process once it has imported start_workers' modules
     and has the model load_model was given: every worker has both before its first job."""
     from envelope.config.loader import load_config
@@ -66,18 +48,13 @@ def test_forked_workers_start_with_the_modules_and_the_model_of_this_process(mon
 
     from conftest import KOOLSTRA_TOML
 
-    run.stop_pool()
-    monkeypatch.setattr(run, "START_METHOD", "fork")
-    try:
-        jaw = JawModel(load_config(KOOLSTRA_TOML))
-        modules = ("json.tool", "envelope.outputs.style")
-        assert run.start_workers(2, modules) == []  # imported here, nothing started yet
-        assert not run._POOLS  # noqa: SLF001
-        list(run.results(run.load_model(jaw, 2)))
-        found = list(run.results(run.submit(_state, [(modules, jaw.config.hash)] * 6, 2)))
-        assert found == [([True, True], True)] * 6
-    finally:
-        run.stop_pool()
+    jaw = JawModel(load_config(KOOLSTRA_TOML))
+    modules = ("json.tool", "envelope.outputs.style")
+    assert run.start_workers(2, modules) == []  # imported here, nothing started yet
+    assert not run._POOLS and "json.tool" in sys.modules  # noqa: SLF001
+    list(run.results(run.load_model(jaw, 2)))
+    found = list(run.results(run.submit(_state, [(modules, jaw.config.hash)] * 6, 2)))
+    assert found == [([True, True], True)] * 6
 
 
 def _threads() -> str | None:
@@ -91,42 +68,29 @@ def test_each_worker_gets_its_share_of_the_cores_for_its_thread_pools(start_meth
     assert found == [str(max(run._cores() // 2, 1))] * 4  # noqa: SLF001
 
 
-@pytest.mark.skipif("fork" not in START_METHODS, reason="no fork on this platform")
-def test_forked_workers_let_a_folder_lock_go_with_the_process_that_took_it(tmp_path,
-                                                                           monkeypatch):
+def test_forked_workers_let_a_folder_lock_go_with_the_process_that_took_it(tmp_path, forked):
     """Workers forked while this process holds a folder's lock close their copies of its file:
     the lock goes when this process lets it go (a copy would hold it as long as the pool)."""
     from envelope.explore import lock
 
-    run.stop_pool()
-    monkeypatch.setattr(run, "START_METHOD", "fork")
-    try:
-        with lock.writing(tmp_path / "run"):
-            pids = set(run.results(run.submit(os.getpid, [()] * 4, 2)))
-        assert pids and os.getpid() not in pids  # the workers are alive, forked under the lock
-        with lock.writing(tmp_path / "run"):  # refused (FolderBusy) while a copy held it
-            pass
-    finally:
-        run.stop_pool()
-
-
-@pytest.mark.skipif("fork" not in START_METHODS, reason="no fork on this platform")
-def test_a_pool_whose_worker_died_while_idle_is_started_again(monkeypatch):
-    run.stop_pool()
-    monkeypatch.setattr(run, "START_METHOD", "fork")
-    try:
+    with lock.writing(tmp_path / "run"):
         pids = set(run.results(run.submit(os.getpid, [()] * 4, 2)))
-        os.kill(pids.pop(), signal.SIGKILL)
-        broken = run._POOLS[0][1]  # noqa: SLF001
-        for _ in range(500):  # until its manager thread has seen the worker end
-            if broken._broken:  # noqa: SLF001
-                break
-            time.sleep(0.01)
-        assert broken._broken  # noqa: SLF001
-        again = set(run.results(run.submit(os.getpid, [()] * 4, 2)))
-        assert again and os.getpid() not in again and run._POOLS[0][1] is not broken  # noqa: SLF001
-    finally:
-        run.stop_pool()
+    assert pids and os.getpid() not in pids  # the workers are alive, forked under the lock
+    with lock.writing(tmp_path / "run"):  # refused (FolderBusy) while a copy held it
+        pass
+
+
+def test_a_pool_whose_worker_died_while_idle_is_started_again(forked):
+    pids = set(run.results(run.submit(os.getpid, [()] * 4, 2)))
+    os.kill(pids.pop(), signal.SIGKILL)
+    broken = run._POOLS[0][1]  # noqa: SLF001
+    for _ in range(500):  # up to 5 s, until its manager thread has seen the worker end
+        if broken._broken:  # noqa: SLF001
+            break
+        time.sleep(0.01)
+    assert broken._broken  # noqa: SLF001
+    again = set(run.results(run.submit(os.getpid, [()] * 4, 2)))
+    assert again and os.getpid() not in again and run._POOLS[0][1] is not broken  # noqa: SLF001
 
 
 def test_a_stopped_pool_cancels_what_has_not_started_and_leaves_no_worker():

@@ -197,7 +197,10 @@ def _sigint_blocked() -> Iterator[None]:
 
 def _pool(workers: int):
     """The executor of ``workers`` processes (:data:`START_METHOD`), started on first use and
-    kept for the next jobs (their imports and compiled model stay loaded)."""
+    kept for the next jobs (their imports and compiled model stay loaded; loky's reusable
+    executor keeps its own, and is asked at every call)."""
+    if START_METHOD == "fork" and _POOLS and _POOLS[0][0] == workers:
+        return _POOLS[0][1]
     threads = str(max(_cores() // workers, 1))
     env = {var: os.environ.get(var, threads) for var in THREAD_VARIABLES}
     if START_METHOD == "loky":
@@ -206,7 +209,7 @@ def _pool(workers: int):
         _POOLS[:] = [(workers, get_reusable_executor(
             max_workers=workers, timeout=IDLE_WORKER_S, env=env, initializer=_worker_started,
             initargs=(env,)))]
-    elif not _POOLS or _POOLS[0][0] != workers:
+    else:
         stop_pool()
         _POOLS.append((workers, ProcessPoolExecutor(
             workers, mp_context=multiprocessing.get_context("fork"),
