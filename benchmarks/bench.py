@@ -10,13 +10,16 @@ the 60 ms of issue 14 ("today", before the faster movement), and `make envelope`
 default against the 2001 jaw (issue 23: at most 1.5 x); issue 22's: the default's envelope
 movement at 0.1 ms, with the slow step and with the envelope's step, a plain run's cost per movement (the difference of a
 200- and a 400-direction run), its whole-run parallel efficiency (in one process, and from the
-shell as the issue measured it) and the time after its last movement; the force envelope of issue 24: a force-gape curve, the least effort per movement
+shell as the issue measured it, with the core-seconds the two-worker command leaves idle, its
+CPU beyond the one-worker command's and the bound that a fresh process's first movement sets)
+and the time after its last movement; the force envelope of issue 24: a force-gape curve, the least effort per movement
 and the force measures per envelope against what they add to `make envelope`, and the vertical
 capacity at every stopping point of a 400-direction envelope.
 """
 
 from __future__ import annotations
 
+import resource
 import statistics
 import subprocess
 import sys
@@ -206,30 +209,61 @@ def run_case(workers: int = 2) -> None:
           f"after the last movement {after:.1f} s (target <= 2 s)")
 
 
+#: what a worker needs before its first movement, as a fresh process: the movements' code
+#: imported and the compiled model loaded from numba's cache
+FIRST_MOVEMENT = ("from envelope.config.loader import load_config; "
+                  "from envelope.control.movement import prepare; "
+                  "import envelope.explore.run; from envelope.model.jaw import JawModel; "
+                  "prepare(JawModel(load_config('configs/default.toml')))")
+
+
+def _command(args: list[str]) -> tuple[float, float]:
+    """Wall time [s] and CPU time [s] (its own and its workers') of a fresh process."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, *args], check=True, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+
+
 def shell_case(workers: int = 2, pairs: int = 3) -> None:
     """Issue 22's whole-run parallel efficiency as the issue measured it: the same plain
     200-direction run of the default jaw as a user's command from the shell, each a fresh
     process (1 worker: everything in the command's process; 2: the command also forks its
     pool once it has the compiled model), after one command that fills the caches; ``pairs``
-    pairs of the two, one after the other (the machine's speed drifts), and their median."""
+    pairs of the two, one after the other (the machine's speed drifts), and their median.
 
-    def command(n: int, out: Path) -> float:
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "envelope.cli", "run", "--config",
-                        "configs/default.toml", "--directions", "200",
-                        "--midline-directions", "0", "--refine-tolerance-mm", "0",
-                        "--workers", str(n), "--out", str(out)],
-                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        return time.perf_counter() - t0
+    Where it goes: with T1 the one-worker command's wall time (about its CPU time), T2 and C2
+    the two-worker command's wall and CPU time, the efficiency T1 / (2 T2) is T1 / (T1 + idle
+    + extra), with idle = 2 T2 - C2 the core-seconds the two-worker command leaves unused
+    (most of it the start before the fork, one core busy) and extra = C2 - T1 the CPU it
+    spends beyond the one-worker command (the workers' copies of the pages they write, the
+    figures' caches built once per worker, the jobs sent and received). No start can leave
+    less idle than the fresh process that imports the movements' code and loads the compiled
+    model (:data:`FIRST_MOVEMENT`): the printed bound is T1 / (T1 + that time)."""
+
+    def run(n: int, out: Path) -> tuple[float, float]:
+        return _command(["-m", "envelope.cli", "run", "--config", "configs/default.toml",
+                         "--directions", "200", "--midline-directions", "0",
+                         "--refine-tolerance-mm", "0", "--workers", str(n), "--out", str(out)])
 
     with tempfile.TemporaryDirectory() as tmp:
-        command(workers, Path(tmp) / "first")
-        times = [(command(1, Path(tmp) / f"one{k}"), command(workers, Path(tmp) / f"many{k}"))
-                 for k in range(pairs)]
-    shown = ", ".join(f"{one:.1f} / {many:.1f} s" for one, many in times)
-    median = statistics.median(one / (workers * many) for one, many in times)
+        run(workers, Path(tmp) / "first")
+        times = [(run(1, Path(tmp) / f"one{k}"), run(workers, Path(tmp) / f"many{k}"),
+                  _command(["-c", FIRST_MOVEMENT])) for k in range(pairs)]
+    shown = ", ".join(f"{one:.1f} / {many:.1f} s" for (one, _), (many, _), _ in times)
+    median = statistics.median(one / (workers * many) for (one, _), (many, _), _ in times)
+    idle = statistics.median(workers * many - cpu for _, (many, cpu), _ in times)
+    extra = statistics.median(cpu - one_cpu for (_, one_cpu), (_, cpu), _ in times)
+    first = statistics.median(wall for _, _, (wall, _) in times)
+    bound = statistics.median(one / (one + first) for (one, _), _, (first, _) in times)
     print(f"the same from the shell, each command a fresh process, on 1 / {workers} workers: "
-          f"{shown}: median {median:.2f} (target >= 0.85)")
+          f"{shown}: median {median:.2f} (target >= 0.85); {idle:.1f} core-s idle and "
+          f"{extra:.1f} s of CPU beyond one worker's; a fresh process reaches its first "
+          f"movement in {first:.2f} s: at most {bound:.2f} with nothing else idle and no "
+          "extra CPU")
 
 
 def main(directions: int = 400) -> None:

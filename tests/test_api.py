@@ -228,6 +228,23 @@ def test_a_run_with_no_figures_writes_every_other_file_byte_for_byte(small_envel
     assert again.manifest["files"] == drawn["files"]
 
 
+def test_a_result_on_two_workers_writes_the_files_of_one_process(small_envelope, tmp_path,
+                                                                  start_method):
+    """On a pool the border movements, border.csv and the force measures are a job on a
+    worker (forked, or a fresh loky interpreter that builds the model from the config), ahead
+    of the envelope's movements: every file but the figures is the one process's, byte for
+    byte (the record is in the order the movements finished: compared as its set of lines)."""
+    pooled = ev.run_envelope(KOOLSTRA_TOML, directions=12, duration_s=0.2, workers=2,
+                             out=tmp_path / "pooled", midline_directions=0,
+                             refine_tolerance_mm=0, figures=False)
+    files = {name: f for name, f in pooled.manifest["files"].items() if name != MOVEMENTS_FILE}
+    assert files == {name: f for name, f in small_envelope.manifest["files"].items()
+                     if not _figure(name) and name != MOVEMENTS_FILE}
+    lines = [sorted((folder / MOVEMENTS_FILE).read_text().splitlines())
+             for folder in (pooled.folder, small_envelope.folder)]
+    assert lines[0] == lines[1]
+
+
 def test_a_rerun_that_reuses_every_movement_keeps_the_times_of_the_computation(tmp_path):
     folder = tmp_path / "env"
     run = dict(directions=8, duration_s=0.2, workers=1, out=folder, midline_directions=0,

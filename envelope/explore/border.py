@@ -6,7 +6,6 @@ The sideways border is named clinically, *laterotrusion* (the paper says laterod
 from __future__ import annotations
 
 import math
-from typing import Callable
 
 import numpy as np
 import pandas as pd
@@ -51,17 +50,12 @@ def excursion_mm(name: str, displacement_mm: np.ndarray) -> float:
 RETRUDED_CONTACT_DIRECTION = (-math.sqrt(0.5), 0.0, math.sqrt(0.5))
 
 
-def run_border(jaw: JawModel, distance_mm: float = 60.0,
-               compiled: Callable[[], object] | None = None) -> dict[str, Trajectory]:
+def run_border(jaw: JawModel, distance_mm: float = 60.0) -> dict[str, Trajectory]:
     """Simulate the border movements toward goals ``distance_mm`` away, and the retruded
-    contact position (``retruded_contact``: the retrusion movement continued by closing).
-    ``compiled()`` is called after the first movement, once this process has the model
-    compiled (or loaded from numba's cache)."""
+    contact position (``retruded_contact``: the retrusion movement continued by closing)."""
     out = {}
     for name, u in BORDER_DIRECTIONS.items():
         out[name] = simulate(jaw, np.array(u) * distance_mm / 1000.0)
-        if compiled is not None and len(out) == 1:
-            compiled()
     out["retruded_contact"] = simulate(
         jaw, np.array(RETRUDED_CONTACT_DIRECTION) * distance_mm / 1000.0,
         start=out["retrusion"].end_state)

@@ -5,6 +5,7 @@ change by less than the refinement tolerance, or the budget is spent."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import pandas as pd
@@ -53,11 +54,13 @@ def points_of(rows: list[dict]) -> np.ndarray:
 
 def run_rounds(cfg: JawConfig, settings: RunSettings, out: Path, workers: int, backend: str,
                scheduler: str | None, progress, method: hull.HullMethod, alpha_mm: float,
-               include_unsettled: bool, border_points: pd.DataFrame,
+               include_unsettled: bool, border_points: Callable[[], pd.DataFrame],
                overbite_mm: float) -> tuple[list[dict], list[dict]]:
     """The first sphere of directions, then refinement rounds until the envelope changes by
     less than the refinement tolerance or the budget is spent. Returns all rows and one
-    record per round (the convergence table)."""
+    record per round (the convergence table). ``border_points()`` gives the border movements'
+    points, which each round's clinical measures take (asked for at the end of the first
+    round: they may still be computed meanwhile)."""
     dirs = first_directions(settings)
     rounds: list[dict] = []
     before: dict[str, float] | None = None
@@ -66,7 +69,7 @@ def run_rounds(cfg: JawConfig, settings: RunSettings, out: Path, workers: int, b
                               announce=not rounds)
         usable = hull_rows(rows, include_unsettled)
         try:
-            now = _summary(points_of(usable), pd.concat([stop_points(usable), border_points],
+            now = _summary(points_of(usable), pd.concat([stop_points(usable), border_points()],
                                                       ignore_index=True),
                            method, alpha_mm, overbite_mm)
         except ValueError:  # too few points for a hull yet: nothing to refine against

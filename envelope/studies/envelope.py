@@ -11,7 +11,7 @@ from collections import Counter
 from concurrent.futures import Future
 from dataclasses import asdict
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Callable, NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -21,13 +21,14 @@ from ..analysis.bite import force_measures
 from ..analysis.condylar import condylar_measures
 from ..analysis.determinants import border_limits
 from ..config.parameters import JawConfig
+from ..control.movement import Trajectory, prepare
 from ..explore import lock, manifest, ownership
 from ..explore.border import border_extents, border_limits_of, border_table, run_border
 from ..explore.record import MOVEMENTS_FILE, RUN_KEY_FILE, is_settled, is_valid, run_owner
 from ..explore.directions import first_directions
 from ..explore.rounds import hull_rows, points_of, run_rounds, stop_points
-from ..explore.run import (has_pool, load_model, results, start_workers, stopped_on_error,
-                           submit)
+from ..explore.run import (Shipped, has_pool, load_model, results, start_workers,
+                           stopped_on_error, submit, worker_model)
 from ..explore.settings import RunError, RunSettings
 from ..files import now, read_json, versions, write_bytes, write_json
 from ..frame import FRAME
@@ -56,10 +57,10 @@ CONVERGENCE_FILE = "convergence.csv"
 RUNS = "runs"
 HASH_DIGITS = 12
 #: what the workers of a run that draws import before the border movements' figures (this
-#: process imports them before it forks its workers; loky's import them while it runs the
-#: border movements): the figure modules (numpy and matplotlib only: the hull's outlines and
-#: the tables are made here), matplotlib and the backends of the PNG and the SVG, which the
-#: figure modules import only where a figure is drawn
+#: process imports them before it forks its workers; loky's import them while this process
+#: loads the compiled model): the figure modules (numpy and matplotlib only: the hull's
+#: outlines and the tables are made here), matplotlib and the backends of the PNG and the SVG,
+#: which the figure modules import only where a figure is drawn
 DRAWING = ("envelope.outputs.style", "envelope.outputs.movement_figures",
            "envelope.outputs.condylar_figures", "envelope.outputs.projection_figures",
            "matplotlib.figure", "matplotlib.backends.backend_agg",
@@ -102,13 +103,14 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
     folder that is not this run's (:func:`envelope.explore.ownership.check`) is refused before
     anything in it changes.
 
-    On a pool (several local workers) this process runs the first border movement, which
-    compiles the model once or loads it from the cache, and then starts the workers
-    (:func:`envelope.explore.run.load_model`: forked, they are copies of this process that
-    hold the compiled model; loky's, started at the beginning, import the code meanwhile and
-    now load the model from the cache); they draw the border movements' figures while the
-    envelope's movements run, and the Posselt and gothic-arch figures (which need the hull)
-    while this process writes the tables."""
+    On a pool (several local workers) this process compiles the model once or loads it from
+    the cache, and then starts the workers (:func:`envelope.explore.run.load_model`: forked,
+    they are copies of this process that hold the compiled model; loky's, started at the
+    beginning, import the code meanwhile and now load the model from the cache). The border
+    movements, their table and the force measures are the pool's first job, ahead of the
+    envelope's movements; the workers draw the border movements' figures while the envelope's
+    movements run, and the Posselt and gothic-arch figures (which need the hull) while this
+    process writes the tables."""
     started = now()
     hulls = HULLS[hull_choice]
     edge = overbite_and_edge_mm(cfg)
@@ -126,23 +128,21 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
         if pooled:  # the workers import the movements' (and figures') code meanwhile
             start_workers(workers, DRAWING if early else ())
         jaw = JawModel(cfg)
-        movements = run_border(jaw, settings.goal_distance_mm, compiled=(
-            lambda: load_model(jaw, workers)) if pooled else None)
-        border_points = pd.concat([clinical.movement_points(m, name)
-                                   for name, m in movements.items()], ignore_index=True)
-        btable = border_table(movements, jaw.kernel)
-        bjobs = border_figures(btable, movements, jaw, out / "border") if figures else []
+        if pooled:  # the model compiled (or loaded) here, then the workers get it
+            prepare(jaw)
+            load_model(jaw, workers)
+        # the border movements, their table and the force measures: on a pool, one job
+        # ahead of the envelope's movements
+        args = (settings.goal_distance_mm, edge[1], out / "border", figures)
+        border = (submit(_border_of, [(Shipped(cfg.raw), cfg.path, *args)], workers)[0]
+                  if pooled else _done(_border, jaw, *args))
         rendering: list = []  # their figures, spread over the first round's movements
-        spread = _Spread(rendering, [(make, args) for make, args, _ in bjobs] if early else [],
-                         len(first_directions(settings)), workers, progress)
-        force = {**force_measures(jaw, movements["opening"], edge[1]),
-                 **condylar_measures(movements)}
-        border_row = {"source": "border_movements", **border_extents(btable),
-                      **clinical.measures(border_points, edge[1]), **force,
-                      **border_limits_of(btable)}
+        spread = _Spread(rendering, border, early, len(first_directions(settings)), workers,
+                         progress)
         rows, rounds = run_rounds(cfg, settings, out, workers, backend, scheduler, spread,
-                                  primary_method, alpha_mm, include_unsettled, border_points,
-                                  edge[1])
+                                  primary_method, alpha_mm, include_unsettled,
+                                  lambda: border.result().points, edge[1])
+        movements, border_points, btable, bjobs, force, border_row = border.result()
         spread.submit_rest()
         endpoints = pd.DataFrame(rows).drop(columns="path_mm", errors="ignore")
         usable = hull_rows(rows, include_unsettled)
@@ -227,16 +227,57 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
 
 
 
+class _Border(NamedTuple):
+    """What a result takes from its border movements."""
+
+    movements: dict[str, Trajectory]
+    points: pd.DataFrame  #: their paths' points (:func:`clinical.movement_points`)
+    table: pd.DataFrame  #: border.csv
+    figures: list[tuple]  #: their figures' jobs (:func:`border_figures`)
+    force: dict[str, float]  #: the force and condylar measures
+    row: dict  #: metrics.csv's ``border_movements`` row
+
+
+def _border(jaw: JawModel, distance_mm: float, overbite_mm: float, out: Path,
+            figures: bool) -> _Border:
+    """The border movements of ``jaw`` toward goals ``distance_mm`` away and what a result
+    takes from them (the figures' jobs, to draw into ``out``, only with ``figures``)."""
+    movements = run_border(jaw, distance_mm)
+    points = pd.concat([clinical.movement_points(m, name) for name, m in movements.items()],
+                       ignore_index=True)
+    table = border_table(movements, jaw.kernel)
+    jobs = border_figures(table, movements, jaw, out) if figures else []
+    force = {**force_measures(jaw, movements["opening"], overbite_mm),
+             **condylar_measures(movements)}
+    row = {"source": "border_movements", **border_extents(table),
+           **clinical.measures(points, overbite_mm), **force, **border_limits_of(table)}
+    return _Border(movements, points, table, jobs, force, row)
+
+
+def _border_of(raw: Shipped, path: str, *args) -> _Border:
+    """:func:`_border` on a worker, of its model of the config ``raw`` (read from ``path``)."""
+    return _border(worker_model(raw, path), *args)
+
+
+def _done(fn: Callable, *args) -> Future:
+    """``fn(*args)`` called here, as a finished future."""
+    future: Future = Future()
+    future.set_result(fn(*args))
+    return future
+
+
 class _Spread:
     """A run's progress callback that also submits the border movements' figure jobs to the
-    pool one by one, spread over the first round's movements (each waits behind the few
-    movements already submitted; the bar keeps moving while they are drawn)."""
+    pool one by one (``early``), spread over the rest of the first round's movements once the
+    ``border`` (a future of :class:`_Border`) is ready (each job waits behind the few movements
+    already submitted; the bar keeps moving while they are drawn)."""
 
-    def __init__(self, futures: list, jobs: list[tuple], first_round: int, workers: int,
-                 progress: Callable[[int, int, int], None] | None):
-        self.futures, self.jobs, self.workers, self.progress = futures, jobs, workers, progress
-        self.step = max(1, first_round // (len(jobs) + 1))
-        self.computed, self.last = 0, None
+    def __init__(self, futures: list, border: Future, early: bool, first_round: int,
+                 workers: int, progress: Callable[[int, int, int], None] | None):
+        self.futures, self.border, self.workers, self.progress = futures, border, workers, progress
+        self.jobs: list[tuple] | None = None if early else []
+        self.first_round, self.computed, self.last, self.start, self.step = (
+            first_round, 0, None, 0, 1)
 
     def __call__(self, done: int, total: int, failed: int) -> None:
         if self.progress:
@@ -244,13 +285,23 @@ class _Spread:
         if self.last is not None and done > self.last:
             self.computed += done - self.last
         self.last = done
-        while self.jobs and self.computed >= self.step * (len(self.futures) + 1):
+        if self.jobs is None and self.border.done():
+            self._take()
+        while self.jobs and self.computed - self.start >= self.step * (len(self.futures) + 1):
             self.futures += submit(rendered, [self.jobs.pop(0)], self.workers)
 
     def submit_rest(self) -> None:
         """Submit the jobs not yet submitted (a run that computed few movements)."""
+        if self.jobs is None:
+            self._take()
         self.futures += submit(rendered, self.jobs, self.workers)
         self.jobs = []
+
+    def _take(self) -> None:
+        """The border's figure jobs, spread from now on over the rest of the first round."""
+        self.jobs = [(make, args) for make, args, _ in self.border.result().figures]
+        self.start = self.computed
+        self.step = max(1, (self.first_round - self.computed) // (len(self.jobs) + 1))
 
 
 def drawn(jobs: list[tuple], futures: list[Future]) -> list[Path]:
