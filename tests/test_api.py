@@ -340,12 +340,26 @@ def test_help_shows_every_default():
     assert shown == 31
 
 
+def _compiling(monkeypatch, pending: bool = True) -> None:
+    """The movement loop counted as compiled or not (``pending``), and every movement taking
+    0.3 s, against a notice delay of 0.01 s: the notice's timer thread has long fired when the
+    movement ends, however slowly the machine starts the thread."""
+    real = movement._simulate
+
+    def slow(*args):
+        time.sleep(0.3)
+        return real(*args)
+
+    monkeypatch.setattr(movement, "COMPILE_NOTICE_S", 0.01)
+    monkeypatch.setattr(movement, "compiled", lambda: not pending)
+    monkeypatch.setattr(movement, "_simulate", slow)
+
+
 @pytest.mark.parametrize("pending", [True, False])
 def test_the_cli_says_once_that_the_model_compiles(pending, monkeypatch, tmp_path, capsys):
     """A process whose movement loop is not compiled yet, and whose first movement is not done
     after the notice delay, says so once on stderr; a compiled one says nothing."""
-    monkeypatch.setattr(movement, "COMPILE_NOTICE_S", 0.0)
-    monkeypatch.setattr(movement, "compiled", lambda: not pending)
+    _compiling(monkeypatch, pending)
     assert cli.main(["simulate", "--config", str(KOOLSTRA_TOML), "--goal", "0", "0", "-5",
                      "--duration", "0.05", "--out", str(tmp_path)]) == 0
     notice = f"envelope simulate: {movement.COMPILING}\n"
@@ -354,8 +368,7 @@ def test_the_cli_says_once_that_the_model_compiles(pending, monkeypatch, tmp_pat
 
 def test_the_library_logs_the_compile_notice_and_prints_nothing(api_jaw, monkeypatch, caplog,
                                                                  capsys):
-    monkeypatch.setattr(movement, "COMPILE_NOTICE_S", 0.0)
-    monkeypatch.setattr(movement, "compiled", lambda: False)
+    _compiling(monkeypatch)
     with caplog.at_level(logging.INFO, logger="envelope"):
         api_jaw.simulate(goal_mm=(0, 0, -5), duration_s=0.05)
     assert [r.getMessage() for r in caplog.records] == [movement.COMPILING]
