@@ -11,34 +11,32 @@ from collections import Counter
 from concurrent.futures import Future
 from dataclasses import asdict
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable, NamedTuple
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 import pandas as pd
 
 from ..analysis import clinical, hull
-from ..analysis.bite import force_measures
-from ..analysis.condylar import condylar_measures
 from ..analysis.determinants import border_limits
 from ..config.parameters import JawConfig
-from ..control.movement import Trajectory, prepare
+from ..control.movement import prepare
 from ..explore import lock, manifest, ownership
-from ..explore.border import border_extents, border_limits_of, border_table, run_border
 from ..explore.record import MOVEMENTS_FILE, RUN_KEY_FILE, is_settled, is_valid, run_owner
 from ..explore.directions import first_directions
 from ..explore.rounds import hull_rows, points_of, run_rounds, stop_points
 from ..explore.run import (Shipped, has_pool, load_model, results, start_workers,
-                           stopped_on_error, submit, worker_model)
+                           stopped_on_error, submit)
 from ..explore.settings import RunError, RunSettings
 from ..files import now, read_json, versions, write_bytes, write_json
 from ..frame import FRAME
 from ..model.jaw import JawModel
-from ..outputs.movements import border_figures, border_files
+from ..outputs.movements import border_files
 from ..outputs.projection_figures import (draw_gothic_arch, draw_posselt, gothic_arch_parts,
                                           posselt_parts)
 from ..outputs.style import by_format, draw, rendered, save, write_rendered
 from ..outputs.stl import write_stl
 from ..outputs.tables import write_csv
+from .border import border_result, border_result_of
 
 if TYPE_CHECKING:  # the uncertainty population builds on this module
     from .uncertainty import Uncertainty
@@ -134,8 +132,8 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
         # the border movements, their table and the force measures: on a pool, one job
         # ahead of the envelope's movements
         args = (settings.goal_distance_mm, edge[1], out / "border", figures)
-        border = (submit(_border_of, [(Shipped(cfg.raw), cfg.path, *args)], workers)[0]
-                  if pooled else _done(_border, jaw, *args))
+        border = (submit(border_result_of, [(Shipped(cfg.raw), cfg.path, *args)], workers)[0]
+                  if pooled else _done(border_result, jaw, *args))
         rendering: list = []  # their figures, spread over the first round's movements
         spread = _Spread(rendering, border, early, len(first_directions(settings)), workers,
                          progress)
@@ -226,39 +224,6 @@ def build_result(cfg: JawConfig, settings: RunSettings, out: Path, workers: int 
         }, files)
 
 
-
-class _Border(NamedTuple):
-    """What a result takes from its border movements."""
-
-    movements: dict[str, Trajectory]
-    points: pd.DataFrame  #: their paths' points (:func:`clinical.movement_points`)
-    table: pd.DataFrame  #: border.csv
-    figures: list[tuple]  #: their figures' jobs (:func:`border_figures`)
-    force: dict[str, float]  #: the force and condylar measures
-    row: dict  #: metrics.csv's ``border_movements`` row
-
-
-def _border(jaw: JawModel, distance_mm: float, overbite_mm: float, out: Path,
-            figures: bool) -> _Border:
-    """The border movements of ``jaw`` toward goals ``distance_mm`` away and what a result
-    takes from them (the figures' jobs, to draw into ``out``, only with ``figures``)."""
-    movements = run_border(jaw, distance_mm)
-    points = pd.concat([clinical.movement_points(m, name) for name, m in movements.items()],
-                       ignore_index=True)
-    table = border_table(movements, jaw.kernel)
-    jobs = border_figures(table, movements, jaw, out) if figures else []
-    force = {**force_measures(jaw, movements["opening"], overbite_mm),
-             **condylar_measures(movements)}
-    row = {"source": "border_movements", **border_extents(table),
-           **clinical.measures(points, overbite_mm), **force, **border_limits_of(table)}
-    return _Border(movements, points, table, jobs, force, row)
-
-
-def _border_of(raw: Shipped, path: str, *args) -> _Border:
-    """:func:`_border` on a worker, of its model of the config ``raw`` (read from ``path``)."""
-    return _border(worker_model(raw, path), *args)
-
-
 def _done(fn: Callable, *args) -> Future:
     """``fn(*args)`` called here, as a finished future."""
     future: Future = Future()
@@ -269,8 +234,8 @@ def _done(fn: Callable, *args) -> Future:
 class _Spread:
     """A run's progress callback that also submits the border movements' figure jobs to the
     pool one by one (``early``), spread over the rest of the first round's movements once the
-    ``border`` (a future of :class:`_Border`) is ready (each job waits behind the few movements
-    already submitted; the bar keeps moving while they are drawn)."""
+    ``border`` (a future of :class:`envelope.studies.border.Border`) is ready (each job waits
+    behind the few movements already submitted; the bar keeps moving while they are drawn)."""
 
     def __init__(self, futures: list, border: Future, early: bool, first_round: int,
                  workers: int, progress: Callable[[int, int, int], None] | None):
