@@ -258,7 +258,7 @@ def shell_case(workers: int = 2, pairs: int = 3) -> None:
     idle = statistics.median(workers * many - cpu for _, (many, cpu), _ in times)
     extra = statistics.median(cpu - one_cpu for (_, one_cpu), (_, cpu), _ in times)
     first = statistics.median(wall for _, _, (wall, _) in times)
-    bound = statistics.median(one / (one + first) for (one, _), _, (first, _) in times)
+    bound = statistics.median(one / (one + start) for (one, _), _, (start, _) in times)
     print(f"the same from the shell, each command a fresh process, on 1 / {workers} workers: "
           f"{shown}: median {median:.2f} (target >= 0.85); {idle:.1f} core-s idle and "
           f"{extra:.1f} s of CPU beyond one worker's; a fresh process reaches its first "
