@@ -57,8 +57,9 @@ HASH_DIGITS = 12
 #: what the workers of a run that draws import before the border movements' figures (this
 #: process imports them before it forks its workers; loky's import them while this process
 #: loads the compiled model): the figure modules (numpy and matplotlib only: the hull's
-#: outlines and the tables are made here), matplotlib and the backends of the PNG and the SVG,
-#: which the figure modules import only where a figure is drawn
+#: outlines and the envelope's tables are made here, border.csv in the pool's border job),
+#: matplotlib and the backends of the PNG and the SVG, which the figure modules import only
+#: where a figure is drawn
 DRAWING = ("envelope.outputs.style", "envelope.outputs.movement_figures",
            "envelope.outputs.condylar_figures", "envelope.outputs.projection_figures",
            "matplotlib.figure", "matplotlib.backends.backend_agg",
